@@ -1,0 +1,158 @@
+//! Poses and forward kinematics: the one function that turns local joint transforms into
+//! model-space positions and rotations. The runtime, the exporter and the metrics all call it.
+
+use glam::{Quat, Vec3};
+
+use super::skeleton::Skeleton;
+
+/// Local joint transforms of one skeleton: for joint `j`, the rotation relative to its parent
+/// and the translation from its parent (the root's translation is the body's position).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Pose {
+    /// Local rotation per joint.
+    pub rotations: Vec<Quat>,
+    /// Local translation per joint (metres).
+    pub translations: Vec<Vec3>,
+}
+
+impl Pose {
+    /// The rest pose: zero rotations, translations equal to the offsets.
+    pub fn rest(skeleton: &Skeleton) -> Pose {
+        Pose {
+            rotations: vec![Quat::IDENTITY; skeleton.len()],
+            translations: skeleton.joints().iter().map(|j| j.offset).collect(),
+        }
+    }
+
+    /// Number of joints the pose holds.
+    pub fn len(&self) -> usize {
+        self.rotations.len()
+    }
+
+    /// True for an empty pose buffer.
+    pub fn is_empty(&self) -> bool {
+        self.rotations.is_empty()
+    }
+
+    /// True when every value is finite.
+    pub fn is_finite(&self) -> bool {
+        self.rotations.iter().all(|q| q.is_finite())
+            && self.translations.iter().all(|t| t.is_finite())
+    }
+}
+
+/// Model-space joint transforms: where each joint is and how it is turned, in the space of the
+/// skeleton's root parent (the agent's or the clip's space).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelPose {
+    /// Position per joint (metres).
+    pub positions: Vec<Vec3>,
+    /// Rotation per joint.
+    pub rotations: Vec<Quat>,
+}
+
+impl ModelPose {
+    /// A buffer sized for `skeleton`.
+    pub fn for_skeleton(skeleton: &Skeleton) -> ModelPose {
+        ModelPose {
+            positions: vec![Vec3::ZERO; skeleton.len()],
+            rotations: vec![Quat::IDENTITY; skeleton.len()],
+        }
+    }
+
+    /// The model-space position of joint `j`'s end site (the tip of a leaf bone), or the joint
+    /// itself when it has none.
+    pub fn end_site(&self, skeleton: &Skeleton, j: usize) -> Vec3 {
+        match skeleton.joint(j).end_site {
+            Some(e) => self.positions[j] + self.rotations[j] * e,
+            None => self.positions[j],
+        }
+    }
+
+    /// True when every value is finite.
+    pub fn is_finite(&self) -> bool {
+        self.positions.iter().all(|p| p.is_finite()) && self.rotations.iter().all(|q| q.is_finite())
+    }
+}
+
+/// Forward kinematics: composes the local transforms of `pose` down the hierarchy into `out`.
+///
+/// One pass in joint order (parents come first, a [`Skeleton`] invariant). `out` is resized if
+/// needed, so a reused buffer makes this allocation-free.
+///
+/// # Panics
+/// If `pose` does not have one entry per joint of `skeleton`.
+pub fn forward_kinematics(skeleton: &Skeleton, pose: &Pose, out: &mut ModelPose) {
+    let n = skeleton.len();
+    assert!(
+        pose.rotations.len() == n && pose.translations.len() == n,
+        "pose has {} rotations and {} translations for a skeleton of {n} joints",
+        pose.rotations.len(),
+        pose.translations.len()
+    );
+    out.positions.resize(n, Vec3::ZERO);
+    out.rotations.resize(n, Quat::IDENTITY);
+    for (i, joint) in skeleton.joints().iter().enumerate() {
+        let (rot, pos) = match joint.parent {
+            None => (pose.rotations[i], pose.translations[i]),
+            Some(p) => {
+                let pr = out.rotations[p];
+                (
+                    pr * pose.rotations[i],
+                    out.positions[p] + pr * pose.translations[i],
+                )
+            }
+        };
+        out.rotations[i] = rot;
+        out.positions[i] = pos;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::skeleton::{Channels, Joint};
+
+    fn chain() -> Skeleton {
+        let j = |name: &str, parent, offset| Joint {
+            name: String::from(name),
+            parent,
+            offset,
+            channels: Channels::zyx(),
+            end_site: None,
+        };
+        let mut tip = j("c", Some(1), Vec3::new(0.0, 1.0, 0.0));
+        tip.end_site = Some(Vec3::new(0.0, 0.5, 0.0));
+        Skeleton::new(vec![
+            j("a", None, Vec3::ZERO),
+            j("b", Some(0), Vec3::Y),
+            tip,
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn rest_pose_sums_offsets() {
+        let s = chain();
+        let mut m = ModelPose::default();
+        forward_kinematics(&s, &Pose::rest(&s), &mut m);
+        assert_eq!(m.positions[2], Vec3::new(0.0, 2.0, 0.0));
+        assert_eq!(m.end_site(&s, 2), Vec3::new(0.0, 2.5, 0.0));
+    }
+
+    #[test]
+    fn parent_rotation_carries_children() {
+        let s = chain();
+        let mut p = Pose::rest(&s);
+        p.rotations[1] = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+        p.translations[0] = Vec3::new(1.0, 0.0, 0.0);
+        let mut m = ModelPose::default();
+        forward_kinematics(&s, &p, &mut m);
+        // b stays at (1,1,0); c is rotated 90° about Z from b: +Y becomes -X.
+        assert!((m.positions[1] - Vec3::new(1.0, 1.0, 0.0)).length() < 1e-6);
+        assert!((m.positions[2] - Vec3::new(0.0, 1.0, 0.0)).length() < 1e-6);
+        assert!((m.end_site(&s, 2) - Vec3::new(-0.5, 1.0, 0.0)).length() < 1e-6);
+        // bone lengths are kept
+        assert!(((m.positions[2] - m.positions[1]).length() - 1.0).abs() < 1e-6);
+    }
+}

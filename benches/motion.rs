@@ -26,9 +26,13 @@ fn parse(c: &mut Criterion) {
             sum
         });
     });
-    g.bench_function("bvh_parse_35_01", |b| b.iter(|| bvh::parse(black_box(&text)).unwrap()));
+    g.bench_function("bvh_parse_35_01", |b| {
+        b.iter(|| bvh::parse(black_box(&text)).unwrap())
+    });
     let clip = bvh::parse(&text).unwrap();
-    g.bench_function("bvh_write_35_01", |b| b.iter(|| bvh::write(black_box(&clip))));
+    g.bench_function("bvh_write_35_01", |b| {
+        b.iter(|| bvh::write(black_box(&clip)))
+    });
     g.finish();
 }
 

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![forbid(unsafe_code)]
 
+pub mod gait;
 pub mod motion;
 
 /// The types most users need.

@@ -66,18 +66,30 @@ fn humanoid(names: [&str; 21], scale: f32, extra_root: Option<&str>) -> String {
         let kw = if depth == 0 { "ROOT" } else { "JOINT" };
         let o = OFFSETS[i];
         out.push_str(&format!("{ind}{kw} {}\n{ind}{{\n", names[i]));
-        out.push_str(&format!("{ind}  OFFSET {} {} {}\n", o[0] * scale, o[1] * scale, o[2] * scale));
+        out.push_str(&format!(
+            "{ind}  OFFSET {} {} {}\n",
+            o[0] * scale,
+            o[1] * scale,
+            o[2] * scale
+        ));
         if depth == 0 {
-            out.push_str(&format!("{ind}  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"));
+            out.push_str(&format!(
+                "{ind}  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+            ));
         } else {
-            out.push_str(&format!("{ind}  CHANNELS 3 Zrotation Xrotation Yrotation\n"));
+            out.push_str(&format!(
+                "{ind}  CHANNELS 3 Zrotation Xrotation Yrotation\n"
+            ));
         }
         let children: Vec<usize> = (0..21).filter(|&c| PARENTS[c] == Some(i)).collect();
         for c in &children {
             block(*c, names, scale, depth + 1, out);
         }
         if children.is_empty() {
-            out.push_str(&format!("{ind}  End Site\n{ind}  {{\n{ind}    OFFSET 0 {} 0\n{ind}  }}\n", 0.1 * scale));
+            out.push_str(&format!(
+                "{ind}  End Site\n{ind}  {{\n{ind}    OFFSET 0 {} 0\n{ind}  }}\n",
+                0.1 * scale
+            ));
         }
         out.push_str(&format!("{ind}}}\n"));
     }
@@ -87,7 +99,11 @@ fn humanoid(names: [&str; 21], scale: f32, extra_root: Option<&str>) -> String {
     let channels = if let Some(root) = extra_root {
         // Indent the body under an extra root joint; the old root becomes a JOINT.
         text.push_str(&format!("ROOT {root}\n{{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"));
-        let body = body.replacen("ROOT", "JOINT", 1).replacen("  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation", "  CHANNELS 3 Zrotation Xrotation Yrotation", 1);
+        let body = body.replacen("ROOT", "JOINT", 1).replacen(
+            "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+            "  CHANNELS 3 Zrotation Xrotation Yrotation",
+            1,
+        );
         for l in body.lines() {
             text.push_str(&format!("  {l}\n"));
         }
@@ -104,21 +120,73 @@ fn humanoid(names: [&str; 21], scale: f32, extra_root: Option<&str>) -> String {
 }
 
 const MIXAMO: [&str; 21] = [
-    "mixamorig:Hips", "mixamorig:Spine", "mixamorig:Spine1", "mixamorig:Neck", "mixamorig:Head",
-    "mixamorig:LeftShoulder", "mixamorig:LeftArm", "mixamorig:LeftForeArm", "mixamorig:LeftHand",
-    "mixamorig:RightShoulder", "mixamorig:RightArm", "mixamorig:RightForeArm", "mixamorig:RightHand",
-    "mixamorig:LeftUpLeg", "mixamorig:LeftLeg", "mixamorig:LeftFoot", "mixamorig:LeftToeBase",
-    "mixamorig:RightUpLeg", "mixamorig:RightLeg", "mixamorig:RightFoot", "mixamorig:RightToeBase",
+    "mixamorig:Hips",
+    "mixamorig:Spine",
+    "mixamorig:Spine1",
+    "mixamorig:Neck",
+    "mixamorig:Head",
+    "mixamorig:LeftShoulder",
+    "mixamorig:LeftArm",
+    "mixamorig:LeftForeArm",
+    "mixamorig:LeftHand",
+    "mixamorig:RightShoulder",
+    "mixamorig:RightArm",
+    "mixamorig:RightForeArm",
+    "mixamorig:RightHand",
+    "mixamorig:LeftUpLeg",
+    "mixamorig:LeftLeg",
+    "mixamorig:LeftFoot",
+    "mixamorig:LeftToeBase",
+    "mixamorig:RightUpLeg",
+    "mixamorig:RightLeg",
+    "mixamorig:RightFoot",
+    "mixamorig:RightToeBase",
 ];
 const UNREAL: [&str; 21] = [
-    "pelvis", "spine_01", "spine_02", "neck_01", "head", "clavicle_l", "upperarm_l", "lowerarm_l",
-    "hand_l", "clavicle_r", "upperarm_r", "lowerarm_r", "hand_r", "thigh_l", "calf_l", "foot_l",
-    "ball_l", "thigh_r", "calf_r", "foot_r", "ball_r",
+    "pelvis",
+    "spine_01",
+    "spine_02",
+    "neck_01",
+    "head",
+    "clavicle_l",
+    "upperarm_l",
+    "lowerarm_l",
+    "hand_l",
+    "clavicle_r",
+    "upperarm_r",
+    "lowerarm_r",
+    "hand_r",
+    "thigh_l",
+    "calf_l",
+    "foot_l",
+    "ball_l",
+    "thigh_r",
+    "calf_r",
+    "foot_r",
+    "ball_r",
 ];
 const BLENDER: [&str; 21] = [
-    "Pelvis", "Spine.001", "Spine.002", "Neck", "Head", "Shoulder.L", "UpperArm.L", "LowerArm.L",
-    "Hand.L", "Shoulder.R", "UpperArm.R", "LowerArm.R", "Hand.R", "Thigh.L", "Shin.L", "Foot.L",
-    "Toe.L", "Thigh.R", "Shin.R", "Foot.R", "Toe.R",
+    "Pelvis",
+    "Spine.001",
+    "Spine.002",
+    "Neck",
+    "Head",
+    "Shoulder.L",
+    "UpperArm.L",
+    "LowerArm.L",
+    "Hand.L",
+    "Shoulder.R",
+    "UpperArm.R",
+    "LowerArm.R",
+    "Hand.R",
+    "Thigh.L",
+    "Shin.L",
+    "Foot.L",
+    "Toe.L",
+    "Thigh.R",
+    "Shin.R",
+    "Foot.R",
+    "Toe.R",
 ];
 const POSER: [&str; 21] = [
     "hip", "abdomen", "chest", "neck", "head", "lCollar", "lShldr", "lForeArm", "lHand", "rCollar",
@@ -126,9 +194,27 @@ const POSER: [&str; 21] = [
     "rToe",
 ];
 const JOINT_WORDS: [&str; 21] = [
-    "Hips", "Waist", "Chest", "Neck", "Head", "LeftCollar", "LeftShoulder", "LeftElbow",
-    "LeftWrist", "RightCollar", "RightShoulder", "RightElbow", "RightWrist", "LeftHip", "LeftKnee",
-    "LeftAnkle", "LeftToe", "RightHip", "RightKnee", "RightAnkle", "RightToe",
+    "Hips",
+    "Waist",
+    "Chest",
+    "Neck",
+    "Head",
+    "LeftCollar",
+    "LeftShoulder",
+    "LeftElbow",
+    "LeftWrist",
+    "RightCollar",
+    "RightShoulder",
+    "RightElbow",
+    "RightWrist",
+    "LeftHip",
+    "LeftKnee",
+    "LeftAnkle",
+    "LeftToe",
+    "RightHip",
+    "RightKnee",
+    "RightAnkle",
+    "RightToe",
 ];
 
 /// Checks that every role landed on the template joint it belongs to.
@@ -142,7 +228,12 @@ fn assert_template_roles(map: &JointMap, names: &[&str; 21], offset: usize, styl
         let s = map.side(side);
         assert_eq!(
             [s.clavicle, Some(s.upper_arm), Some(s.forearm), Some(s.hand)],
-            [Some(at(base)), Some(at(base + 1)), Some(at(base + 2)), Some(at(base + 3))],
+            [
+                Some(at(base)),
+                Some(at(base + 1)),
+                Some(at(base + 2)),
+                Some(at(base + 3))
+            ],
             "{style} {side:?} arm ({})",
             names[base]
         );
@@ -176,13 +267,21 @@ fn roles_from_five_naming_styles() {
 
 #[test]
 fn extra_root_above_the_pelvis() {
-    let loaded = load_str(&humanoid(MIXAMO, 1.0, Some("Armature")), &LoadOptions::default()).unwrap();
+    let loaded = load_str(
+        &humanoid(MIXAMO, 1.0, Some("Armature")),
+        &LoadOptions::default(),
+    )
+    .unwrap();
     assert_template_roles(&loaded.joints, &MIXAMO, 1, "mixamo under Armature");
 }
 
 #[test]
 fn cmu_roles() {
-    let l = load_file(agewalk::asset_path(agewalk::SHIPPED_CLIP), &LoadOptions::default()).unwrap();
+    let l = load_file(
+        agewalk::asset_path(agewalk::SHIPPED_CLIP),
+        &LoadOptions::default(),
+    )
+    .unwrap();
     let s = l.clip.skeleton();
     let name = |j: usize| s.joint(j).name.as_str();
     assert_eq!(name(l.joints.pelvis), "Hips");
@@ -193,8 +292,21 @@ fn cmu_roles() {
     assert_eq!(name(l.joints.head), "Head");
     for (side, w) in [(Side::Left, "Left"), (Side::Right, "Right")] {
         let j = l.joints.side(side);
-        let got = [j.hip, j.knee, j.ankle, j.toe.unwrap(), j.clavicle.unwrap(), j.upper_arm, j.forearm, j.hand].map(name);
-        let want = ["UpLeg", "Leg", "Foot", "ToeBase", "Shoulder", "Arm", "ForeArm", "Hand"].map(|x| format!("{w}{x}"));
+        let got = [
+            j.hip,
+            j.knee,
+            j.ankle,
+            j.toe.unwrap(),
+            j.clavicle.unwrap(),
+            j.upper_arm,
+            j.forearm,
+            j.hand,
+        ]
+        .map(name);
+        let want = [
+            "UpLeg", "Leg", "Foot", "ToeBase", "Shoulder", "Arm", "ForeArm", "Hand",
+        ]
+        .map(|x| format!("{w}{x}"));
         assert_eq!(got.map(String::from), want);
     }
 }
@@ -206,19 +318,42 @@ fn missing_roles_are_listed_and_overrides_fix_them() {
     names[11] = "mixamorig:RightBend";
     let text = humanoid(names, 1.0, None);
     let err = load_str(&text, &LoadOptions::default()).unwrap_err();
-    let LoadError::Roles { source, .. } = &err else { panic!("{err}") };
+    let LoadError::Roles { source, .. } = &err else {
+        panic!("{err}")
+    };
     assert_eq!(source.problems.len(), 2, "{err}");
     let msg = err.to_string();
-    assert!(msg.contains("left_knee") && msg.contains("right_forearm"), "{msg}");
+    assert!(
+        msg.contains("left_knee") && msg.contains("right_forearm"),
+        "{msg}"
+    );
     let roles = RoleOverrides::new()
         .parse_entry("left_knee=mixamorig:LeftKneeThing")
         .unwrap()
-        .with(Role::Limb(Side::Right, LimbJoint::Forearm), "mixamorig:RightBend");
-    let loaded = load_str(&text, &LoadOptions { roles, ..Default::default() }).unwrap();
+        .with(
+            Role::Limb(Side::Right, LimbJoint::Forearm),
+            "mixamorig:RightBend",
+        );
+    let loaded = load_str(
+        &text,
+        &LoadOptions {
+            roles,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_template_roles(&loaded.joints, &names, 0, "overridden");
     // An override that names no joint is an error that says so.
     let bad = RoleOverrides::new().parse_entry("left_knee=Nope").unwrap();
-    let msg = load_str(&text, &LoadOptions { roles: bad, ..Default::default() }).unwrap_err().to_string();
+    let msg = load_str(
+        &text,
+        &LoadOptions {
+            roles: bad,
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(msg.contains("left_knee=Nope names no joint"), "{msg}");
     assert!(RoleOverrides::new().parse_entry("elbow=X").is_err());
     assert!(RoleOverrides::new().parse_entry("left_knee").is_err());
@@ -229,8 +364,13 @@ fn wrong_hierarchy_is_reported() {
     // Knee named as a child of the ankle: the chain check catches it.
     let mut names = MIXAMO;
     names.swap(14, 15);
-    let msg = load_str(&humanoid(names, 1.0, None), &LoadOptions::default()).unwrap_err().to_string();
-    assert!(msg.contains("left hip → knee") || msg.contains("left knee → ankle"), "{msg}");
+    let msg = load_str(&humanoid(names, 1.0, None), &LoadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("left hip → knee") || msg.contains("left knee → ankle"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -244,18 +384,37 @@ fn units_are_detected_and_converted_to_metres() {
         let l = load_str(&humanoid(UNREAL, scale, None), &LoadOptions::default()).unwrap();
         assert_eq!(l.units, units, "scale {scale}");
         assert!(l.units_detected);
-        assert!((l.leg_length_m - 0.85).abs() < 1e-4, "scale {scale}: {}", l.leg_length_m);
+        assert!(
+            (l.leg_length_m - 0.85).abs() < 1e-4,
+            "scale {scale}: {}",
+            l.leg_length_m
+        );
         let root = l.clip.skeleton().joint(0).offset;
-        assert!((root.y - 0.95).abs() < 1e-4, "scale {scale}: offsets converted");
+        assert!(
+            (root.y - 0.95).abs() < 1e-4,
+            "scale {scale}: offsets converted"
+        );
     }
     // An explicit unit wins over detection.
-    let opts = LoadOptions { units: UnitsChoice::Fixed(Units::Centimetres), ..Default::default() };
+    let opts = LoadOptions {
+        units: UnitsChoice::Fixed(Units::Centimetres),
+        ..Default::default()
+    };
     let l = load_str(&humanoid(UNREAL, 1.0, None), &opts).unwrap();
     assert!(!l.units_detected && (l.leg_length_m - 0.0085).abs() < 1e-6);
     // A leg that fits no unit asks for the unit.
-    let msg = load_str(&humanoid(UNREAL, 3.0, None), &LoadOptions::default()).unwrap_err().to_string();
-    assert!(msg.contains("cannot tell the units") && msg.contains("--units"), "{msg}");
+    let msg = load_str(&humanoid(UNREAL, 3.0, None), &LoadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("cannot tell the units") && msg.contains("--units"),
+        "{msg}"
+    );
     // The shipped clip is in CMU units.
-    let l = load_file(agewalk::asset_path(agewalk::SHIPPED_CLIP), &LoadOptions::default()).unwrap();
+    let l = load_file(
+        agewalk::asset_path(agewalk::SHIPPED_CLIP),
+        &LoadOptions::default(),
+    )
+    .unwrap();
     assert_eq!(l.units, Units::Cmu);
 }

@@ -160,4 +160,29 @@ impl Clip {
             translations: self.translations[range.start * n..range.end * n].to_vec(),
         }
     }
+
+    /// Largest joint rotation change (radians) from frame `f` to `f + 1`.
+    pub fn rotation_jump(&self, f: usize) -> f32 {
+        self.rotations(f)
+            .iter()
+            .zip(self.rotations(f + 1))
+            .map(|(a, b)| a.angle_between(*b))
+            .fold(0.0, f32::max)
+    }
+
+    /// 1 if frame 0 is a reference pose that is not part of the motion (the T-pose that CMU
+    /// conversions put first), else 0. Frame 0 counts as one when the jump to frame 1 is over
+    /// ten times the median frame-to-frame jump and over 5°.
+    pub fn leading_reference_frames(&self) -> usize {
+        if self.frames < 4 {
+            return 0;
+        }
+        let mut jumps: Vec<f32> = (1..self.frames - 1)
+            .map(|f| self.rotation_jump(f))
+            .collect();
+        jumps.sort_by(f32::total_cmp);
+        let median = jumps[jumps.len() / 2];
+        let first = self.rotation_jump(0);
+        usize::from(first > 10.0 * median && first > 5f32.to_radians())
+    }
 }

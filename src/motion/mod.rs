@@ -14,6 +14,8 @@
 
 pub mod bvh;
 pub mod clip;
+pub mod contact;
+pub mod cycle;
 pub mod pose;
 pub mod roles;
 pub mod skeleton;

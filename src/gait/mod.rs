@@ -1,0 +1,252 @@
+//! Measuring a walk: speed, stride, cadence, cycle time, trunk and knee angles, arm swing and
+//! foot skate, from any clip (a parsed file or one generated in memory).
+//!
+//! Definitions (all horizontal quantities in the ground plane, the walking direction being the
+//! root's displacement from the first to the last measured touchdown):
+//! - **cycle** (s): mean time between successive touchdowns of the same foot; **cadence**
+//!   (steps/min) = 120 / cycle;
+//! - **stride** (m): mean distance between the heel positions of successive plants of the same foot;
+//! - **speed** (m/s): the root's horizontal displacement over the whole cycles between the first and
+//!   last touchdown of one foot, divided by their time;
+//! - **trunk flexion** (deg): mean angle of the pelvis-to-neck line from vertical, in the sagittal
+//!   plane, positive forward;
+//! - **knee flexion in stance** (deg): mean of 180° minus the thigh–shank angle over planted
+//!   frames (0 = straight knee);
+//! - **arm swing** (deg): range of the upper arm's sagittal angle, mean of both arms;
+//! - **foot slide** (mm/s): mean horizontal speed of the supporting point (heel, or toe after
+//!   heel-off) of a planted foot, leaving out the first and last frame of each plant;
+//! - **skate ratio**: the foot-skating ratio of Guided Motion Diffusion (2023): a foot is in contact
+//!   when its toe is under 5 cm above the (local) ground in two adjacent frames, and skates when its
+//!   horizontal speed between them is over 0.5 m/s; the ratio is the share of frame pairs in which
+//!   either foot skates.
+
+use glam::Vec3;
+
+use crate::motion::clip::Clip;
+use crate::motion::contact::{self, ContactParams, Contacts};
+use crate::motion::pose::ModelPose;
+use crate::motion::roles::{JointMap, Side};
+
+/// GMD's contact height (m).
+pub const SKATE_CONTACT_HEIGHT: f32 = 0.05;
+/// GMD's skating speed (m/s).
+pub const SKATE_SPEED: f32 = 0.5;
+
+/// Why a clip could not be measured.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GaitError {
+    /// No alternating foot plants.
+    #[error("not a walk: {0}")]
+    NotAWalk(String),
+}
+
+/// The figures of one walk.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaitReport {
+    /// Frames in the clip.
+    pub frames: usize,
+    /// Frames at the start left out as a reference pose (CMU T-pose).
+    pub reference_frames: usize,
+    /// Frames per second.
+    pub fps: f32,
+    /// Duration of the clip (s).
+    pub duration_s: f32,
+    /// Floor to the head tip (head end site), highest over the clip (m).
+    pub height_m: f32,
+    /// Walking speed (m/s).
+    pub speed_mps: f32,
+    /// Stride length, same foot to same foot (m).
+    pub stride_m: f32,
+    /// Steps per minute.
+    pub cadence_spm: f32,
+    /// Gait cycle duration (s).
+    pub cycle_s: f32,
+    /// Mean trunk flexion, positive forward (deg).
+    pub trunk_flexion_deg: f32,
+    /// Mean knee flexion while planted (deg).
+    pub knee_flexion_stance_deg: f32,
+    /// Sagittal range of the upper arm (deg).
+    pub arm_swing_deg: f32,
+    /// Mean horizontal speed of planted feet (mm/s).
+    pub foot_slide_mm_s: f32,
+    /// GMD foot-skating ratio, 0–1.
+    pub skate_ratio: f32,
+    /// Fraction of the measured cycles each foot is planted (left, right).
+    pub stance_fraction: (f32, f32),
+    /// Touchdowns found (left, right).
+    pub touchdowns: (usize, usize),
+}
+
+fn horizontal(v: Vec3) -> Vec3 {
+    Vec3::new(v.x, 0.0, v.z)
+}
+
+fn mean(v: impl IntoIterator<Item = f32>) -> f32 {
+    let (s, n) = v
+        .into_iter()
+        .fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 { 0.0 } else { s / n as f32 }
+}
+
+/// Measures a walk. The clip must be in metres, Y up.
+pub fn analyze(
+    clip: &Clip,
+    joints: &JointMap,
+    params: &ContactParams,
+) -> Result<GaitReport, GaitError> {
+    let skip = clip.leading_reference_frames();
+    let body = clip.sub_clip(skip..clip.frame_count());
+    let poses = contact::model_poses(&body);
+    let contacts = contact::detect_in(&body, &poses, joints, params);
+    let mut report = measure(&body, &poses, joints, &contacts)?;
+    report.frames = clip.frame_count();
+    report.reference_frames = skip;
+    report.duration_s = clip.duration();
+    Ok(report)
+}
+
+fn touchdowns(contacts: &Contacts, side: Side) -> Vec<usize> {
+    contacts
+        .foot(side)
+        .plants
+        .iter()
+        .map(|s| s.start)
+        .filter(|&s| s > 0)
+        .collect()
+}
+
+fn measure(
+    clip: &Clip,
+    poses: &[ModelPose],
+    joints: &JointMap,
+    contacts: &Contacts,
+) -> Result<GaitReport, GaitError> {
+    let dt = clip.frame_time();
+    let skel = clip.skeleton();
+    let (tl, tr) = (
+        touchdowns(contacts, Side::Left),
+        touchdowns(contacts, Side::Right),
+    );
+    let alternating = [(&tl, &tr), (&tr, &tl)].iter().any(|(a, b)| {
+        a.windows(2)
+            .any(|w| b.iter().any(|&r| r > w[0] && r < w[1]))
+    });
+    if !alternating {
+        return Err(GaitError::NotAWalk(format!(
+            "found {} left and {} right touchdowns, but no two plants of one foot with a plant of \
+             the other between them",
+            tl.len(),
+            tr.len()
+        )));
+    }
+    // Cycle time and stride from successive plants of the same foot.
+    let mut cycles = Vec::new();
+    let mut strides = Vec::new();
+    for side in Side::BOTH {
+        let foot = contacts.foot(side);
+        let plants: Vec<_> = foot.plants.iter().filter(|s| s.start > 0).collect();
+        for w in plants.windows(2) {
+            cycles.push((w[1].start - w[0].start) as f32 * dt);
+            let at = |s: &contact::Span| foot.heel[s.start + s.len() / 2];
+            strides.push(horizontal(at(w[1]) - at(w[0])).length());
+        }
+    }
+    let cycle_s = mean(cycles.iter().copied());
+    // Speed over whole cycles: the foot with the longer run of touchdowns.
+    let run = if tl.last().unwrap_or(&0) - tl.first().unwrap_or(&0)
+        >= tr.last().unwrap_or(&0) - tr.first().unwrap_or(&0)
+    {
+        &tl
+    } else {
+        &tr
+    };
+    let (a, b) = (run[0], *run.last().unwrap());
+    let disp = horizontal(poses[b].positions[0] - poses[a].positions[0]);
+    let speed = disp.length() / ((b - a) as f32 * dt);
+    let forward = disp.normalize_or(Vec3::Z);
+
+    let sagittal = |v: Vec3| v.dot(forward).atan2(v.y).to_degrees();
+    let trunk = mean(
+        poses[a..=b]
+            .iter()
+            .map(|m| sagittal(m.positions[joints.neck[0]] - m.positions[joints.pelvis])),
+    );
+
+    let mut knee = Vec::new();
+    let mut slide = Vec::new();
+    for side in Side::BOTH {
+        let sj = joints.side(side);
+        let foot = contacts.foot(side);
+        for s in &foot.plants {
+            for f in s.start..s.end {
+                let m = &poses[f];
+                let thigh = m.positions[sj.knee] - m.positions[sj.hip];
+                let shank = m.positions[sj.ankle] - m.positions[sj.knee];
+                knee.push(thigh.angle_between(shank).to_degrees());
+            }
+            for f in (s.start + 1)..s.end.saturating_sub(2) {
+                // The same point in both frames (the support may switch heel → toe between them).
+                let track = match foot.support[f] {
+                    Some(contact::Support::Toe) => &foot.toe,
+                    _ => &foot.heel,
+                };
+                slide.push(horizontal(track[f + 1] - track[f]).length() / dt);
+            }
+        }
+    }
+    let arm_swing = mean(Side::BOTH.iter().map(|&side| {
+        let sj = joints.side(side);
+        let angles: Vec<f32> = poses[a..=b]
+            .iter()
+            .map(|m| {
+                let u = m.positions[sj.forearm] - m.positions[sj.upper_arm];
+                u.dot(forward).atan2(-u.y).to_degrees()
+            })
+            .collect();
+        angles.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+            - angles.iter().copied().fold(f32::INFINITY, f32::min)
+    }));
+
+    // GMD skate ratio on the toe points.
+    let low = |h: f32| h < SKATE_CONTACT_HEIGHT;
+    let mut skating = 0usize;
+    for f in 0..poses.len().saturating_sub(1) {
+        let skates = Side::BOTH.iter().any(|&side| {
+            let toe = &contacts.foot(side).toe;
+            let g = &contacts.local_ground;
+            low(toe[f].y - g[f])
+                && low(toe[f + 1].y - g[f + 1])
+                && horizontal(toe[f + 1] - toe[f]).length() / dt > SKATE_SPEED
+        });
+        skating += usize::from(skates);
+    }
+    let pairs = poses.len().saturating_sub(1).max(1);
+
+    let stance = |side: Side| {
+        let foot = contacts.foot(side);
+        (a..b).filter(|&f| foot.planted(f)).count() as f32 / (b - a) as f32
+    };
+    let height = poses
+        .iter()
+        .zip(&contacts.local_ground)
+        .map(|(m, g)| m.end_site(skel, joints.head).y - g)
+        .fold(0.0, f32::max);
+    Ok(GaitReport {
+        frames: clip.frame_count(),
+        reference_frames: 0,
+        fps: clip.fps(),
+        duration_s: clip.duration(),
+        height_m: height,
+        speed_mps: speed,
+        stride_m: mean(strides.iter().copied()),
+        cadence_spm: 120.0 / cycle_s,
+        cycle_s,
+        trunk_flexion_deg: trunk,
+        knee_flexion_stance_deg: mean(knee),
+        arm_swing_deg: arm_swing,
+        foot_slide_mm_s: 1000.0 * mean(slide),
+        skate_ratio: skating as f32 / pairs as f32,
+        stance_fraction: (stance(Side::Left), stance(Side::Right)),
+        touchdowns: (tl.len(), tr.len()),
+    })
+}

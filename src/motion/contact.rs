@@ -1,0 +1,382 @@
+//! Foot contacts: for each foot and frame, whether it is planted and on what (heel or toe).
+//!
+//! Each foot has two points: the *heel* (the ankle joint, which sits above the heel) and the
+//! *toe* (the toe joint, or the ankle's end site when there is no toe joint). A point is **low**
+//! when it is within a height threshold of its own lowest level in the clip (so the ankle, which
+//! never touches the floor, is judged by how far it rises, like the toe), and **still** when its
+//! horizontal speed is under a threshold. A foot is **planted** while its heel or its toe is low
+//! and still, with hysteresis (separate enter and leave thresholds) and a minimum duration, so a
+//! noisy capture does not flicker. The support is [`Support::Heel`] while the heel is down (heel
+//! strike and flat foot) and [`Support::Toe`] after heel-off, when only the toe holds the ground.
+//!
+//! The defaults were chosen on the shipped CMU walks at 120 fps: there a planted ankle stays within
+//! 2.5 cm of its lowest level and moves at under 0.2 m/s (marker noise), a swinging foot moves at
+//! 2–4 m/s, heel strike brings the heel from 1.8 m/s to under 0.4 m/s within four frames, and
+//! toe-off takes the toe from 0.6 to 3 m/s within four frames. Speed thresholds scale with the
+//! walk's own speed (a slow walker's swing is slower), with a floor.
+
+use glam::Vec3;
+
+use super::clip::Clip;
+use super::pose::{ModelPose, forward_kinematics};
+use super::roles::{JointMap, Side};
+
+/// What holds a planted foot on the ground.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Support {
+    /// The heel is down: heel strike or flat foot.
+    Heel,
+    /// Only the toe is down: after heel-off, before toe-off.
+    Toe,
+}
+
+/// Thresholds of contact detection. All overridable; see the module docs for the defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactParams {
+    /// A point becomes low under this height above its own lowest level (m). Default 0.03.
+    pub height_enter: f32,
+    /// A low point stops being low above this height (m). Default 0.045.
+    pub height_leave: f32,
+    /// A point becomes still under this fraction of the walk's mean speed. Default 0.4.
+    pub speed_enter_ratio: f32,
+    /// A still point stops being still over this fraction of the walk's mean speed. Default 0.6.
+    pub speed_leave_ratio: f32,
+    /// Floor of both speed thresholds (m/s), for very slow or in-place clips. Default 0.15.
+    pub min_speed: f32,
+    /// Speeds are central differences over this window (s), to tame marker noise. Default 1/30.
+    pub speed_window_s: f32,
+    /// Plants shorter than this (s) are dropped. Default 0.08.
+    pub min_plant_s: f32,
+    /// Gaps in a plant shorter than this (s) are filled. Default 0.04.
+    pub max_gap_s: f32,
+    /// A point's lowest level is its lowest height within this time either side of the frame
+    /// (s), so a floor that is not level (a drifting capture, a slope) is followed. Default 0.6,
+    /// half a gait cycle: every foot is down at least once in any such window of a walk.
+    pub floor_window_s: f32,
+}
+
+impl Default for ContactParams {
+    fn default() -> ContactParams {
+        ContactParams {
+            height_enter: 0.03,
+            height_leave: 0.045,
+            speed_enter_ratio: 0.4,
+            speed_leave_ratio: 0.6,
+            min_speed: 0.15,
+            speed_window_s: 1.0 / 30.0,
+            min_plant_s: 0.08,
+            max_gap_s: 0.04,
+            floor_window_s: 0.6,
+        }
+    }
+}
+
+/// A run of frames `start..end` (end exclusive).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Span {
+    /// First frame.
+    pub start: usize,
+    /// One past the last frame.
+    pub end: usize,
+}
+
+impl Span {
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.end - self.start
+    }
+
+    /// True for an empty span.
+    pub fn is_empty(&self) -> bool {
+        self.end <= self.start
+    }
+}
+
+/// The contacts of one foot over a clip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FootContacts {
+    /// Per frame: the support while planted, `None` in the air.
+    pub support: Vec<Option<Support>>,
+    /// The planted spans, in order.
+    pub plants: Vec<Span>,
+    /// Per frame: the heel point (ankle), model space.
+    pub heel: Vec<Vec3>,
+    /// Per frame: the toe point, model space.
+    pub toe: Vec<Vec3>,
+}
+
+impl FootContacts {
+    /// True if planted at frame `f`.
+    pub fn planted(&self, f: usize) -> bool {
+        self.support[f].is_some()
+    }
+
+    /// The point that holds the ground at frame `f` (heel or toe), or the heel in the air.
+    pub fn support_point(&self, f: usize) -> Vec3 {
+        match self.support[f] {
+            Some(Support::Toe) => self.toe[f],
+            _ => self.heel[f],
+        }
+    }
+}
+
+/// Contacts of both feet over a clip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contacts {
+    /// Height of the ground: the lowest foot point of the clip (m).
+    pub ground_y: f32,
+    /// Local ground height per frame: the lowest foot point within the floor window (m). Equal to
+    /// `ground_y` on a level capture; follows a floor that drifts.
+    pub local_ground: Vec<f32>,
+    /// Left foot.
+    pub left: FootContacts,
+    /// Right foot.
+    pub right: FootContacts,
+    /// Speed thresholds used (enter, leave), m/s.
+    pub speed_thresholds: (f32, f32),
+}
+
+impl Contacts {
+    /// One foot.
+    pub fn foot(&self, side: Side) -> &FootContacts {
+        match side {
+            Side::Left => &self.left,
+            Side::Right => &self.right,
+        }
+    }
+}
+
+/// Model poses of every frame of a clip.
+pub fn model_poses(clip: &Clip) -> Vec<ModelPose> {
+    let mut pose = clip.pose(0);
+    (0..clip.frame_count())
+        .map(|f| {
+            clip.pose_into(f, &mut pose);
+            let mut m = ModelPose::for_skeleton(clip.skeleton());
+            forward_kinematics(clip.skeleton(), &pose, &mut m);
+            m
+        })
+        .collect()
+}
+
+fn horizontal(v: Vec3) -> Vec3 {
+    Vec3::new(v.x, 0.0, v.z)
+}
+
+/// Horizontal speeds (m/s) of a point track by central differences over `half` frames each way.
+pub fn horizontal_speeds(track: &[Vec3], frame_time: f32, half: usize) -> Vec<f32> {
+    let n = track.len();
+    (0..n)
+        .map(|f| {
+            let a = f.saturating_sub(half);
+            let b = (f + half).min(n.saturating_sub(1));
+            if b <= a {
+                0.0
+            } else {
+                horizontal(track[b] - track[a]).length() / ((b - a) as f32 * frame_time)
+            }
+        })
+        .collect()
+}
+
+/// The minimum of `values` within `half` entries either side of each entry.
+pub fn rolling_min(values: &[f32], half: usize) -> Vec<f32> {
+    let n = values.len();
+    (0..n)
+        .map(|i| {
+            values[i.saturating_sub(half)..(i + half + 1).min(n)]
+                .iter()
+                .copied()
+                .fold(f32::INFINITY, f32::min)
+        })
+        .collect()
+}
+
+/// Mean horizontal speed of the root over the clip (m/s).
+pub fn mean_root_speed(poses: &[ModelPose], frame_time: f32) -> f32 {
+    if poses.len() < 2 {
+        return 0.0;
+    }
+    let mut dist = 0.0;
+    for w in poses.windows(2) {
+        dist += horizontal(w[1].positions[0] - w[0].positions[0]).length();
+    }
+    dist / ((poses.len() - 1) as f32 * frame_time)
+}
+
+/// Finds the contacts of both feet.
+pub fn detect(clip: &Clip, joints: &JointMap, params: &ContactParams) -> Contacts {
+    let poses = model_poses(clip);
+    detect_in(clip, &poses, joints, params)
+}
+
+/// As [`detect`], with the model poses already computed.
+pub fn detect_in(
+    clip: &Clip,
+    poses: &[ModelPose],
+    joints: &JointMap,
+    params: &ContactParams,
+) -> Contacts {
+    let skel = clip.skeleton();
+    let dt = clip.frame_time();
+    let points = |side: Side| {
+        let sj = joints.side(side);
+        let heel: Vec<Vec3> = poses.iter().map(|m| m.positions[sj.ankle]).collect();
+        let toe: Vec<Vec3> = poses
+            .iter()
+            .map(|m| match sj.toe {
+                Some(t) => m.positions[t],
+                None => m.end_site(skel, sj.ankle),
+            })
+            .collect();
+        let tip: Vec<Vec3> = poses
+            .iter()
+            .map(|m| m.end_site(skel, sj.toe.unwrap_or(sj.ankle)))
+            .collect();
+        (heel, toe, tip)
+    };
+    let (lh, lt, ltip) = points(Side::Left);
+    let (rh, rt, rtip) = points(Side::Right);
+    let ground_y = lh
+        .iter()
+        .chain(&lt)
+        .chain(&ltip)
+        .chain(&rh)
+        .chain(&rt)
+        .chain(&rtip)
+        .map(|p| p.y)
+        .fold(f32::INFINITY, f32::min);
+    let walk_speed = mean_root_speed(poses, dt);
+    let enter = (params.speed_enter_ratio * walk_speed).max(params.min_speed);
+    let leave = (params.speed_leave_ratio * walk_speed)
+        .max(params.min_speed * 1.5)
+        .max(enter);
+    let half = ((params.speed_window_s / dt / 2.0).round() as usize).max(1);
+    let floor_half = ((params.floor_window_s / dt).round() as usize).max(1);
+    let foot = |heel: Vec<Vec3>, toe: Vec<Vec3>| {
+        let low_still = |track: &[Vec3]| -> Vec<bool> {
+            let heights: Vec<f32> = track.iter().map(|p| p.y).collect();
+            let floor = rolling_min(&heights, floor_half);
+            let speeds = horizontal_speeds(track, dt, half);
+            let mut on = false;
+            heights
+                .iter()
+                .zip(&speeds)
+                .zip(&floor)
+                .map(|((&y, &v), &lo)| {
+                    let h = y - lo;
+                    on = if on {
+                        h <= params.height_leave && v <= leave
+                    } else {
+                        h < params.height_enter && v < enter
+                    };
+                    on
+                })
+                .collect()
+        };
+        let heel_on = low_still(&heel);
+        let toe_on = low_still(&toe);
+        let mut planted: Vec<bool> = heel_on.iter().zip(&toe_on).map(|(a, b)| *a || *b).collect();
+        clean(
+            &mut planted,
+            (params.max_gap_s / dt).round() as usize,
+            (params.min_plant_s / dt).round() as usize,
+        );
+        let support = planted
+            .iter()
+            .enumerate()
+            .map(|(f, &p)| {
+                p.then(|| {
+                    if heel_on[f] || !toe_on[f] {
+                        Support::Heel
+                    } else {
+                        Support::Toe
+                    }
+                })
+            })
+            .collect();
+        FootContacts {
+            support,
+            plants: spans(&planted),
+            heel,
+            toe,
+        }
+    };
+    let lowest: Vec<f32> = (0..poses.len())
+        .map(|f| {
+            [lh[f], lt[f], ltip[f], rh[f], rt[f], rtip[f]]
+                .iter()
+                .map(|p| p.y)
+                .fold(f32::INFINITY, f32::min)
+        })
+        .collect();
+    let local_ground = rolling_min(&lowest, floor_half);
+    Contacts {
+        ground_y,
+        local_ground,
+        left: foot(lh, lt),
+        right: foot(rh, rt),
+        speed_thresholds: (enter, leave),
+    }
+}
+
+/// The runs of `true` in `flags`.
+pub fn spans(flags: &[bool]) -> Vec<Span> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (f, &on) in flags.iter().enumerate() {
+        match (on, start) {
+            (true, None) => start = Some(f),
+            (false, Some(s)) => {
+                out.push(Span { start: s, end: f });
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        out.push(Span {
+            start: s,
+            end: flags.len(),
+        });
+    }
+    out
+}
+
+/// Fills interior gaps of at most `max_gap` frames, then drops runs shorter than `min_len`.
+fn clean(flags: &mut [bool], max_gap: usize, min_len: usize) {
+    let runs = spans(flags);
+    for w in runs.windows(2) {
+        if w[1].start - w[0].end <= max_gap {
+            flags[w[0].end..w[1].start].fill(true);
+        }
+    }
+    for s in spans(flags) {
+        if s.len() < min_len {
+            flags[s.start..s.end].fill(false);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cleaning_fills_gaps_and_drops_blips() {
+        let mut f = [
+            true, true, false, true, true, false, false, false, true, false, false,
+        ];
+        clean(&mut f, 1, 2);
+        assert_eq!(spans(&f), vec![Span { start: 0, end: 5 }]);
+    }
+
+    #[test]
+    fn central_speed() {
+        let track: Vec<Vec3> = (0..10)
+            .map(|i| Vec3::new(0.0, 5.0, i as f32 * 0.1))
+            .collect();
+        let v = horizontal_speeds(&track, 0.1, 2);
+        assert!(v.iter().all(|s| (s - 1.0).abs() < 1e-5), "{v:?}");
+    }
+}

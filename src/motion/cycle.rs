@@ -1,0 +1,356 @@
+//! The base gait cycle: one seamless loop of a walk, in place, with its travel and foot contacts.
+//!
+//! [`BaseClip::from_walk`] cuts one full cycle (two steps: from a left-foot plant to the next
+//! left-foot plant, with one right plant between) out of a straight walk, turns it so the walk
+//! goes along +Z, removes the root's steady travel (stored as the stride vector), blends the seam
+//! so the loop does not pop, and keeps the contact phases of each foot. Sampling it at any phase
+//! ([`BaseClip::sample`]) slerps between frames and allocates nothing.
+
+use glam::{Quat, Vec3};
+
+use super::clip::Clip;
+use super::contact::{self, ContactParams, Contacts, Support};
+use super::pose::Pose;
+use super::roles::{JointMap, Side};
+use super::skeleton::Skeleton;
+
+/// Why no cycle could be cut.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CycleError {
+    /// The clip has no alternating plants: not a walk (or too short for a whole cycle).
+    #[error("not a walk: {0}")]
+    NotAWalk(String),
+}
+
+/// Options of cycle extraction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CycleParams {
+    /// Contact detection thresholds.
+    pub contacts: ContactParams,
+    /// The seam is blended over this time at the end of the cycle (s). Default 0.15.
+    pub seam_blend_s: f32,
+}
+
+impl Default for CycleParams {
+    fn default() -> CycleParams {
+        CycleParams {
+            contacts: ContactParams::default(),
+            seam_blend_s: 0.15,
+        }
+    }
+}
+
+/// A phase interval `[start, end)` of the cycle; `end < start` means it wraps past 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhaseInterval {
+    /// Phase where it begins, in [0, 1).
+    pub start: f32,
+    /// Phase where it ends, in [0, 1).
+    pub end: f32,
+}
+
+impl PhaseInterval {
+    /// True if `phase` (in [0, 1)) lies inside.
+    pub fn contains(&self, phase: f32) -> bool {
+        if self.start <= self.end {
+            phase >= self.start && phase < self.end
+        } else {
+            phase >= self.start || phase < self.end
+        }
+    }
+
+    /// Length as a fraction of the cycle.
+    pub fn length(&self) -> f32 {
+        (self.end - self.start).rem_euclid(1.0)
+    }
+}
+
+/// One seamless, in-place gait cycle shared by every agent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BaseClip {
+    skeleton: Skeleton,
+    joints: JointMap,
+    frame_time: f32,
+    frames: usize,
+    rotations: Vec<Quat>,
+    translations: Vec<Vec3>,
+    stride: Vec3,
+    root_travel: Vec<Vec3>,
+    support: [Vec<Option<Support>>; 2],
+    stance: [Vec<PhaseInterval>; 2],
+    source_start: usize,
+}
+
+impl BaseClip {
+    /// Cuts the base cycle out of a walk (a clip in metres, Y up).
+    pub fn from_walk(
+        clip: &Clip,
+        joints: &JointMap,
+        params: &CycleParams,
+    ) -> Result<BaseClip, CycleError> {
+        let skip = clip.leading_reference_frames();
+        let body = clip.sub_clip(skip..clip.frame_count());
+        let contacts = contact::detect(&body, joints, &params.contacts);
+        let (start, end) = choose_cycle(&contacts)?;
+        Ok(BaseClip::from_frames(
+            &body, joints, &contacts, start, end, params, skip,
+        ))
+    }
+
+    fn from_frames(
+        clip: &Clip,
+        joints: &JointMap,
+        contacts: &Contacts,
+        start: usize,
+        end: usize,
+        params: &CycleParams,
+        skip: usize,
+    ) -> BaseClip {
+        let n = end - start;
+        let nj = clip.skeleton().len();
+        let root = |f: usize| clip.translations(f)[0];
+        let travel = root(end) - root(start);
+        let travel_h = Vec3::new(travel.x, 0.0, travel.z);
+        // Turn the walk so that it heads along +Z.
+        let yaw = travel_h.x.atan2(travel_h.z);
+        let turn = Quat::from_rotation_y(-yaw);
+        let origin = Vec3::new(root(start).x, 0.0, root(start).z);
+        let stride = turn * travel_h;
+
+        let mut rotations = Vec::with_capacity((n + 1) * nj);
+        let mut translations = Vec::with_capacity((n + 1) * nj);
+        let mut root_travel = Vec::with_capacity(n + 1);
+        for f in start..=end {
+            let k = (f - start) as f32 / n as f32;
+            let steady = stride * k;
+            for j in 0..nj {
+                let (mut q, mut t) = (clip.rotations(f)[j], clip.translations(f)[j]);
+                if j == 0 {
+                    q = turn * q;
+                    t = turn * (t - origin) - steady;
+                }
+                rotations.push(q);
+                translations.push(t);
+            }
+            let r = turn * (root(f) - origin);
+            root_travel.push(Vec3::new(r.x, 0.0, r.z));
+        }
+        // Seam: ramp a correction in over the last frames so frame n equals frame 0.
+        let k = ((params.seam_blend_s / clip.frame_time()).round() as usize).clamp(2, n / 2);
+        for j in 0..nj {
+            let (q0, qn) = (rotations[j], rotations[n * nj + j]);
+            let fix_q = (q0 * qn.inverse()).normalize();
+            let fix_t = translations[j] - translations[n * nj + j];
+            for i in (n - k)..=n {
+                let x = (i - (n - k)) as f32 / k as f32;
+                let w = x * x * (3.0 - 2.0 * x);
+                let idx = i * nj + j;
+                rotations[idx] = Quat::IDENTITY.slerp(fix_q, w) * rotations[idx];
+                translations[idx] += fix_t * w;
+            }
+        }
+        rotations.truncate(n * nj);
+        translations.truncate(n * nj);
+
+        let mut support = [Vec::with_capacity(n), Vec::with_capacity(n)];
+        let mut stance = [Vec::new(), Vec::new()];
+        for (si, side) in Side::BOTH.into_iter().enumerate() {
+            let foot = contacts.foot(side);
+            support[si] = (start..end).map(|f| foot.support[f]).collect();
+            stance[si] = phase_intervals(&support[si]);
+        }
+        BaseClip {
+            skeleton: clip.skeleton().clone(),
+            joints: joints.clone(),
+            frame_time: clip.frame_time(),
+            frames: n,
+            rotations,
+            translations,
+            stride,
+            root_travel,
+            support,
+            stance,
+            source_start: start + skip,
+        }
+    }
+
+    /// The skeleton (metres).
+    pub fn skeleton(&self) -> &Skeleton {
+        &self.skeleton
+    }
+
+    /// The joint roles.
+    pub fn joints(&self) -> &JointMap {
+        &self.joints
+    }
+
+    /// Frames in one cycle (the frame after the last is frame 0 again).
+    pub fn frame_count(&self) -> usize {
+        self.frames
+    }
+
+    /// Seconds per frame.
+    pub fn frame_time(&self) -> f32 {
+        self.frame_time
+    }
+
+    /// Duration of one cycle (s).
+    pub fn duration(&self) -> f32 {
+        self.frames as f32 * self.frame_time
+    }
+
+    /// The root's horizontal travel over one cycle, along +Z (m).
+    pub fn stride(&self) -> Vec3 {
+        self.stride
+    }
+
+    /// Walking speed of the source walk over this cycle (m/s).
+    pub fn speed(&self) -> f32 {
+        self.stride.length() / self.duration()
+    }
+
+    /// The frame of the source clip where the cycle begins.
+    pub fn source_start(&self) -> usize {
+        self.source_start
+    }
+
+    /// The root's actual horizontal travel from the cycle start at each frame `0..=n`
+    /// (per-frame root motion; frame n is the stride).
+    pub fn root_travel(&self) -> &[Vec3] {
+        &self.root_travel
+    }
+
+    /// The stance phases of one foot.
+    pub fn stance(&self, side: Side) -> &[PhaseInterval] {
+        &self.stance[side_index(side)]
+    }
+
+    /// The support of one foot at `phase` (wrapped into [0, 1)), `None` in swing.
+    pub fn support_at(&self, side: Side, phase: f32) -> Option<Support> {
+        let f = ((phase.rem_euclid(1.0) * self.frames as f32) as usize).min(self.frames - 1);
+        self.support[side_index(side)][f]
+    }
+
+    /// Fraction of the cycle that each foot is planted.
+    pub fn stance_fraction(&self, side: Side) -> f32 {
+        let s = &self.support[side_index(side)];
+        s.iter().filter(|x| x.is_some()).count() as f32 / s.len() as f32
+    }
+
+    /// Local rotations of cycle frame `f`.
+    pub fn rotations(&self, f: usize) -> &[Quat] {
+        let nj = self.skeleton.len();
+        &self.rotations[f * nj..(f + 1) * nj]
+    }
+
+    /// Local translations of cycle frame `f` (the root's is in place).
+    pub fn translations(&self, f: usize) -> &[Vec3] {
+        let nj = self.skeleton.len();
+        &self.translations[f * nj..(f + 1) * nj]
+    }
+
+    /// Samples the in-place pose at `phase` (wrapped into [0, 1)), interpolating between frames
+    /// (slerp for rotations). `out` is resized only if it has the wrong size.
+    pub fn sample(&self, phase: f32, out: &mut Pose) {
+        let nj = self.skeleton.len();
+        let x = phase.rem_euclid(1.0) * self.frames as f32;
+        let x = if x.is_finite() { x } else { 0.0 };
+        let f0 = (x as usize).min(self.frames - 1);
+        let f1 = (f0 + 1) % self.frames;
+        let w = (x - f0 as f32).clamp(0.0, 1.0);
+        out.rotations.resize(nj, Quat::IDENTITY);
+        out.translations.resize(nj, Vec3::ZERO);
+        let (r0, r1) = (self.rotations(f0), self.rotations(f1));
+        let (t0, t1) = (self.translations(f0), self.translations(f1));
+        for j in 0..nj {
+            out.rotations[j] = r0[j].slerp(r1[j], w);
+            out.translations[j] = t0[j].lerp(t1[j], w);
+        }
+    }
+
+    /// The cycle as a clip repeated `cycles` times, travelling forward along +Z with the
+    /// steady stride (for export and for measuring).
+    pub fn to_clip(&self, cycles: usize) -> Clip {
+        let nj = self.skeleton.len();
+        let total = self.frames * cycles.max(1);
+        let mut rotations = Vec::with_capacity((total + 1) * nj);
+        let mut translations = Vec::with_capacity((total + 1) * nj);
+        for f in 0..=total {
+            let c = f % self.frames;
+            rotations.extend_from_slice(self.rotations(c));
+            let mut t = self.translations(c).to_vec();
+            t[0] += self.stride * (f as f32 / self.frames as f32);
+            translations.extend(t);
+        }
+        Clip::new(
+            self.skeleton.clone(),
+            self.frame_time,
+            rotations,
+            translations,
+        )
+        .expect("a base clip holds finite samples of its skeleton")
+    }
+}
+
+fn side_index(side: Side) -> usize {
+    match side {
+        Side::Left => 0,
+        Side::Right => 1,
+    }
+}
+
+/// Intervals of the cycle where `support` is `Some`, merging a run that wraps past the end.
+fn phase_intervals(support: &[Option<Support>]) -> Vec<PhaseInterval> {
+    let n = support.len() as f32;
+    let flags: Vec<bool> = support.iter().map(Option::is_some).collect();
+    let mut runs = contact::spans(&flags);
+    if runs.len() > 1 && runs[0].start == 0 && runs.last().unwrap().end == flags.len() {
+        let last = runs.pop().unwrap();
+        runs[0].start = last.start;
+    }
+    runs.iter()
+        .map(|s| PhaseInterval {
+            start: s.start as f32 / n,
+            end: (s.end as f32 / n).rem_euclid(1.0),
+        })
+        .collect()
+}
+
+/// Picks the left-plant to left-plant cycle nearest the middle of the clip that has exactly one
+/// right plant starting inside it.
+fn choose_cycle(c: &Contacts) -> Result<(usize, usize), CycleError> {
+    let left: Vec<usize> = c
+        .left
+        .plants
+        .iter()
+        .map(|s| s.start)
+        .filter(|&s| s > 0)
+        .collect();
+    let right: Vec<usize> = c
+        .right
+        .plants
+        .iter()
+        .map(|s| s.start)
+        .filter(|&s| s > 0)
+        .collect();
+    let n = c.left.support.len();
+    let mut best: Option<(usize, usize)> = None;
+    for w in left.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if right.iter().filter(|&&r| r > a && r < b).count() != 1 {
+            continue;
+        }
+        let mid = |(a, b): (usize, usize)| (a + b).abs_diff(n);
+        if best.is_none_or(|x| mid((a, b)) < mid(x)) {
+            best = Some((a, b));
+        }
+    }
+    best.ok_or_else(|| {
+        CycleError::NotAWalk(format!(
+            "found {} left and {} right foot plants, but no left-to-left cycle with one right plant \
+             inside (a straight walk of at least one full gait cycle is needed)",
+            left.len(),
+            right.len()
+        ))
+    })
+}

@@ -7,6 +7,11 @@
 //!
 //! Run with `cargo bench --bench motion`.
 
+#![allow(
+    missing_docs,
+    reason = "criterion's macros generate undocumented items"
+)]
+
 use std::hint::black_box;
 
 use agewalk::motion::{ModelPose, Pose, bvh, forward_kinematics};
@@ -27,11 +32,11 @@ fn parse(c: &mut Criterion) {
         });
     });
     g.bench_function("bvh_parse_35_01", |b| {
-        b.iter(|| bvh::parse(black_box(&text)).unwrap())
+        b.iter(|| bvh::parse(black_box(&text)).unwrap());
     });
     let clip = bvh::parse(&text).unwrap();
     g.bench_function("bvh_write_35_01", |b| {
-        b.iter(|| bvh::write(black_box(&clip)))
+        b.iter(|| bvh::write(black_box(&clip)));
     });
     g.finish();
 }

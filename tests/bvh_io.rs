@@ -63,8 +63,8 @@ fn clip_difference(a: &Clip, b: &Clip) -> (f64, f32) {
     let mut pos: f32 = 0.0;
     for f in 0..a.frame_count() {
         for (qa, qb) in a.rotations(f).iter().zip(b.rotations(f)) {
+            // In f64: the tolerance (1e-4 degrees) is near f32's resolution.
             let d = qa.as_dquat().inverse() * qb.as_dquat();
-            // angle = 2 asin(|xyz|): well conditioned for small angles
             let angle = 2.0 * d.xyz().length().min(1.0).asin();
             rot = rot.max(angle.to_degrees());
         }

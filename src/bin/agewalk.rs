@@ -32,7 +32,7 @@ struct ClipArgs {
     units: UnitsChoice,
     /// Name a joint for a role the names do not reveal, e.g. `--role left_knee=LKnee`
     /// (repeatable; roles: pelvis, neck, head, left_/right_ + hip, knee, ankle, toe, clavicle,
-    /// upper_arm, forearm, hand).
+    /// `upper_arm`, forearm, hand).
     #[arg(long = "role", value_name = "ROLE=JOINT")]
     roles: Vec<String>,
 }

@@ -14,7 +14,9 @@
 //!   frames (0 = straight knee);
 //! - **arm swing** (deg): range of the upper arm's sagittal angle, mean of both arms;
 //! - **foot slide** (mm/s): mean horizontal speed of the supporting point (heel, or toe after
-//!   heel-off) of a planted foot, leaving out the first and last frame of each plant;
+//!   heel-off) of a planted foot, leaving out the first and last frame of each plant; speeds are
+//!   taken over the contact detector's smoothing window (1/30 s by default, inside the plant), as
+//!   frame-to-frame differences at 120 fps turn 1 mm of marker jitter into 120 mm/s;
 //! - **skate ratio**: the foot-skating ratio of Guided Motion Diffusion (2023): a foot is in contact
 //!   when its toe is under 5 cm above the (local) ground in two adjacent frames, and skates when its
 //!   horizontal speed between them is over 0.5 m/s; the ratio is the share of frame pairs in which
@@ -98,7 +100,7 @@ pub fn analyze(
     let body = clip.sub_clip(skip..clip.frame_count());
     let poses = contact::model_poses(&body);
     let contacts = contact::detect_in(&body, &poses, joints, params);
-    let mut report = measure(&body, &poses, joints, &contacts)?;
+    let mut report = measure(&body, &poses, joints, &contacts, params)?;
     report.frames = clip.frame_count();
     report.reference_frames = skip;
     report.duration_s = clip.duration();
@@ -120,8 +122,10 @@ fn measure(
     poses: &[ModelPose],
     joints: &JointMap,
     contacts: &Contacts,
+    params: &ContactParams,
 ) -> Result<GaitReport, GaitError> {
     let dt = clip.frame_time();
+    let half = ((params.speed_window_s / dt / 2.0).round() as usize).max(1);
     let skel = clip.skeleton();
     let (tl, tr) = (
         touchdowns(contacts, Side::Left),
@@ -178,19 +182,25 @@ fn measure(
         let sj = joints.side(side);
         let foot = contacts.foot(side);
         for s in &foot.plants {
-            for f in s.start..s.end {
-                let m = &poses[f];
+            for m in &poses[s.start..s.end] {
                 let thigh = m.positions[sj.knee] - m.positions[sj.hip];
                 let shank = m.positions[sj.ankle] - m.positions[sj.knee];
                 knee.push(thigh.angle_between(shank).to_degrees());
             }
-            for f in (s.start + 1)..s.end.saturating_sub(2) {
-                // The same point in both frames (the support may switch heel → toe between them).
+            // Interior frames only (not touch-down or lift-off), speed over the contact
+            // detector's smoothing window, kept inside the plant, of the same point at both ends.
+            for f in (s.start + 1)..s.end.saturating_sub(1) {
                 let track = match foot.support[f] {
                     Some(contact::Support::Toe) => &foot.toe,
                     _ => &foot.heel,
                 };
-                slide.push(horizontal(track[f + 1] - track[f]).length() / dt);
+                let (a, b) = (
+                    f.saturating_sub(half).max(s.start + 1),
+                    (f + half).min(s.end - 2),
+                );
+                if b > a {
+                    slide.push(horizontal(track[b] - track[a]).length() / ((b - a) as f32 * dt));
+                }
             }
         }
     }

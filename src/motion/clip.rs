@@ -166,7 +166,7 @@ impl Clip {
         self.rotations(f)
             .iter()
             .zip(self.rotations(f + 1))
-            .map(|(a, b)| a.angle_between(*b))
+            .map(|(a, b)| super::pose::rotation_angle(*a, *b))
             .fold(0.0, f32::max)
     }
 

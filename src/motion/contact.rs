@@ -1,7 +1,8 @@
 //! Foot contacts: for each foot and frame, whether it is planted and on what (heel or toe).
 //!
-//! Each foot has two points: the *heel* (the ankle joint, which sits above the heel) and the
-//! *toe* (the toe joint, or the ankle's end site when there is no toe joint). A point is **low**
+//! Each foot has two points: the *heel* (the point on the floor straight under the ankle when the
+//! foot is flat, carried with the foot) and the *toe* (the toe joint, or the ankle's end site when
+//! there is no toe joint). A point is **low**
 //! when it is within a height threshold of its own lowest level in the clip (so the ankle, which
 //! never touches the floor, is judged by how far it rises, like the toe), and **still** when its
 //! horizontal speed is under a threshold. A foot is **planted** while its heel or its toe is low
@@ -99,7 +100,7 @@ pub struct FootContacts {
     pub support: Vec<Option<Support>>,
     /// The planted spans, in order.
     pub plants: Vec<Span>,
-    /// Per frame: the heel point (ankle), model space.
+    /// Per frame: the heel point (under the ankle, moving with the foot), model space.
     pub heel: Vec<Vec3>,
     /// Per frame: the toe point, model space.
     pub toe: Vec<Vec3>,
@@ -221,7 +222,7 @@ pub fn detect_in(
     let dt = clip.frame_time();
     let points = |side: Side| {
         let sj = joints.side(side);
-        let heel: Vec<Vec3> = poses.iter().map(|m| m.positions[sj.ankle]).collect();
+        let ankle: Vec<Vec3> = poses.iter().map(|m| m.positions[sj.ankle]).collect();
         let toe: Vec<Vec3> = poses
             .iter()
             .map(|m| match sj.toe {
@@ -232,6 +233,20 @@ pub fn detect_in(
         let tip: Vec<Vec3> = poses
             .iter()
             .map(|m| m.end_site(skel, sj.toe.unwrap_or(sj.ankle)))
+            .collect();
+        // The heel: the point under the ankle on the floor in the flattest, lowest frame of the
+        // foot, carried with the ankle's rotation. When the foot rolls over the heel after heel
+        // strike this point stays put while the ankle above it moves.
+        let flat = (0..poses.len())
+            .min_by(|&a, &b| (ankle[a].y + toe[a].y).total_cmp(&(ankle[b].y + toe[b].y)))
+            .unwrap_or(0);
+        let floor = ankle[flat].y.min(toe[flat].y).min(tip[flat].y);
+        let heel_local = poses.get(flat).map_or(Vec3::ZERO, |m| {
+            m.rotations[sj.ankle].inverse() * Vec3::new(0.0, floor - ankle[flat].y, 0.0)
+        });
+        let heel: Vec<Vec3> = poses
+            .iter()
+            .map(|m| m.positions[sj.ankle] + m.rotations[sj.ankle] * heel_local)
             .collect();
         (heel, toe, tip)
     };

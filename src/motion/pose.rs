@@ -75,6 +75,13 @@ impl ModelPose {
     }
 }
 
+/// The angle (radians, 0..=π) of the rotation from `a` to `b`, accurate for tiny angles too
+/// (`2·asin|xyz|` of the relative rotation, where `acos` of a dot product loses them in `f32`).
+pub fn rotation_angle(a: Quat, b: Quat) -> f32 {
+    // |xyz| = sin(θ/2) for either sign of the quaternion, so this is the shortest angle.
+    2.0 * (a.inverse() * b).xyz().length().min(1.0).asin()
+}
+
 /// Forward kinematics: composes the local transforms of `pose` down the hierarchy into `out`.
 ///
 /// One pass in joint order (parents come first, a [`Skeleton`] invariant). `out` is resized if
@@ -129,6 +136,22 @@ mod tests {
             tip,
         ])
         .unwrap()
+    }
+
+    #[test]
+    fn rotation_angle_is_accurate_for_tiny_and_large_angles() {
+        let a = Quat::from_rotation_y(0.3);
+        for angle in [1e-6f32, 1e-3, 0.5, 3.0] {
+            let b = a * Quat::from_rotation_x(angle);
+            assert!(
+                (rotation_angle(a, b) - angle).abs() < 1e-6 + 1e-5 * angle,
+                "{angle}"
+            );
+            assert!(
+                (rotation_angle(a, -b) - angle).abs() < 1e-6 + 1e-5 * angle,
+                "{angle}"
+            );
+        }
     }
 
     #[test]

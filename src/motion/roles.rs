@@ -288,7 +288,7 @@ fn side_of_part(part: &str) -> Option<Side> {
 fn name_parts(name: &str) -> NameParts {
     let name = name.rsplit(':').next().unwrap_or(name);
     let mut parts: Vec<&str> = name
-        .split(|c: char| c == '_' || c == '.' || c == '-' || c == ' ' || c == '|')
+        .split(['_', '.', '-', ' ', '|'])
         .filter(|p| !p.is_empty())
         .collect();
     // 3ds Max Biped names start with the character's name part, `Bip01`.
@@ -296,11 +296,11 @@ fn name_parts(name: &str) -> NameParts {
         parts.remove(0);
     }
     let mut side = None;
-    if parts.len() > 1 {
-        if let Some(k) = parts.iter().position(|p| side_of_part(p).is_some()) {
-            side = side_of_part(parts[k]);
-            parts.remove(k);
-        }
+    if parts.len() > 1
+        && let Some(k) = parts.iter().position(|p| side_of_part(p).is_some())
+    {
+        side = side_of_part(parts[k]);
+        parts.remove(k);
     }
     let mut joined: String = parts.concat();
     if side.is_none() {
@@ -320,16 +320,16 @@ fn name_parts(name: &str) -> NameParts {
     }
     if side.is_none() {
         let mut chars = joined.chars();
-        if let (Some(first), Some(second)) = (chars.next(), chars.next()) {
-            if second.is_ascii_uppercase() {
-                side = match first {
-                    'L' | 'l' => Some(Side::Left),
-                    'R' | 'r' => Some(Side::Right),
-                    _ => None,
-                };
-                if side.is_some() {
-                    joined.remove(0);
-                }
+        if let (Some(first), Some(second)) = (chars.next(), chars.next())
+            && second.is_ascii_uppercase()
+        {
+            side = match first {
+                'L' | 'l' => Some(Side::Left),
+                'R' | 'r' => Some(Side::Right),
+                _ => None,
+            };
+            if side.is_some() {
+                joined.remove(0);
             }
         }
     }

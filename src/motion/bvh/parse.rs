@@ -542,17 +542,20 @@ pub fn parse_with_limits(src: &str, limits: &Limits) -> Result<Clip, BvhError> {
         }
         values.clear();
         let mut count = 0usize;
-        let mut search = 0usize;
-        for word in line.split_whitespace() {
+        let col = |byte: usize| line[..byte].chars().count() + 1;
+        let mut rest = line;
+        while let Some(start) = rest.find(|c: char| !c.is_whitespace()) {
+            let len = rest[start..]
+                .find(char::is_whitespace)
+                .unwrap_or(rest.len() - start);
+            let word = &rest[start..start + len];
+            let begin = line.len() - rest.len() + start;
+            rest = &rest[start + len..];
             count += 1;
-            // Column of this word, found by scanning forward (words are disjoint, in order).
-            let begin = search + line[search..].find(word).unwrap_or(0);
-            search = begin + word.len();
-            let col = line[..begin].chars().count() + 1;
             if count > n_channels {
                 return Err(err(
                     line_no,
-                    Some(col),
+                    Some(col(begin)),
                     K::FrameValueCount {
                         frame,
                         expected: n_channels,
@@ -560,11 +563,18 @@ pub fn parse_with_limits(src: &str, limits: &Limits) -> Result<Clip, BvhError> {
                     },
                 ));
             }
-            values.push(number(Word {
-                text: word,
-                line: line_no,
-                col,
-            })?);
+            // Columns are counted only for an error: counting them per word is quadratic.
+            match word.parse::<f64>() {
+                Ok(v) if (v as f32).is_finite() => values.push(v),
+                _ => {
+                    return Err(number(Word {
+                        text: word,
+                        line: line_no,
+                        col: col(begin),
+                    })
+                    .unwrap_err());
+                }
+            }
         }
         if count != n_channels {
             return Err(err(

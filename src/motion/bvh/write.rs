@@ -32,12 +32,18 @@ pub fn write(clip: &Clip) -> String {
     out
 }
 
-fn number(v: f32) -> String {
+fn push_number(out: &mut String, v: f32) {
     if v.abs() < 1e-9 {
-        "0".into()
+        out.push('0');
     } else {
-        format!("{v}")
+        let _ = write!(out, "{v}");
     }
+}
+
+fn number(v: f32) -> String {
+    let mut s = String::new();
+    push_number(&mut s, v);
+    s
 }
 
 fn vec3(v: Vec3) -> String {
@@ -102,7 +108,7 @@ fn write_frame(skeleton: &Skeleton, rots: &[Quat], trans: &[Vec3], line: &mut St
             } else {
                 trans[j][c.axis().index()]
             };
-            line.push_str(&number(v));
+            push_number(line, v);
             line.push(' ');
         }
     }

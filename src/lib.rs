@@ -1,7 +1,9 @@
 #![doc = include_str!("../README.md")]
 #![forbid(unsafe_code)]
 
+pub mod age;
 pub mod gait;
+pub mod locomotion;
 pub mod motion;
 
 /// The types most users need.

@@ -104,6 +104,8 @@ pub struct FootContacts {
     pub heel: Vec<Vec3>,
     /// Per frame: the toe point, model space.
     pub toe: Vec<Vec3>,
+    /// The heel point in the ankle joint's frame (see [`heel_offset`]).
+    pub heel_local: Vec3,
 }
 
 impl FootContacts {
@@ -205,6 +207,47 @@ pub fn mean_root_speed(poses: &[ModelPose], frame_time: f32) -> f32 {
     dist / ((poses.len() - 1) as f32 * frame_time)
 }
 
+/// The heel point in the ankle joint's frame: the point on the floor straight under the ankle in
+/// the flattest, lowest frame of the foot (least ankle + toe height), so that it rotates with the
+/// foot. When the foot rolls over the heel after heel strike this point stays put while the ankle
+/// above it moves forward.
+pub fn heel_offset(
+    poses: &[ModelPose],
+    ankle: &[Vec3],
+    toe: &[Vec3],
+    tip: &[Vec3],
+    ankle_joint: usize,
+) -> Vec3 {
+    let Some(flat) = (0..poses.len())
+        .min_by(|&a, &b| (ankle[a].y + toe[a].y).total_cmp(&(ankle[b].y + toe[b].y)))
+    else {
+        return Vec3::ZERO;
+    };
+    let floor = ankle[flat].y.min(toe[flat].y).min(tip[flat].y);
+    poses[flat].rotations[ankle_joint].inverse() * Vec3::new(0.0, floor - ankle[flat].y, 0.0)
+}
+
+/// The toe point of one foot in a model pose: the toe joint, or the ankle's end site.
+pub fn toe_point(
+    skel: &super::skeleton::Skeleton,
+    m: &ModelPose,
+    sj: &super::roles::SideJoints,
+) -> Vec3 {
+    match sj.toe {
+        Some(t) => m.positions[t],
+        None => m.end_site(skel, sj.ankle),
+    }
+}
+
+/// The tip of one foot in a model pose: the toe's end site (or the toe or ankle point itself).
+pub fn tip_point(
+    skel: &super::skeleton::Skeleton,
+    m: &ModelPose,
+    sj: &super::roles::SideJoints,
+) -> Vec3 {
+    m.end_site(skel, sj.toe.unwrap_or(sj.ankle))
+}
+
 /// Finds the contacts of both feet.
 pub fn detect(clip: &Clip, joints: &JointMap, params: &ContactParams) -> Contacts {
     let poses = model_poses(clip);
@@ -223,35 +266,17 @@ pub fn detect_in(
     let points = |side: Side| {
         let sj = joints.side(side);
         let ankle: Vec<Vec3> = poses.iter().map(|m| m.positions[sj.ankle]).collect();
-        let toe: Vec<Vec3> = poses
-            .iter()
-            .map(|m| match sj.toe {
-                Some(t) => m.positions[t],
-                None => m.end_site(skel, sj.ankle),
-            })
-            .collect();
-        let tip: Vec<Vec3> = poses
-            .iter()
-            .map(|m| m.end_site(skel, sj.toe.unwrap_or(sj.ankle)))
-            .collect();
-        // The heel: the point under the ankle on the floor in the flattest, lowest frame of the
-        // foot, carried with the ankle's rotation. When the foot rolls over the heel after heel
-        // strike this point stays put while the ankle above it moves.
-        let flat = (0..poses.len())
-            .min_by(|&a, &b| (ankle[a].y + toe[a].y).total_cmp(&(ankle[b].y + toe[b].y)))
-            .unwrap_or(0);
-        let floor = ankle[flat].y.min(toe[flat].y).min(tip[flat].y);
-        let heel_local = poses.get(flat).map_or(Vec3::ZERO, |m| {
-            m.rotations[sj.ankle].inverse() * Vec3::new(0.0, floor - ankle[flat].y, 0.0)
-        });
+        let toe: Vec<Vec3> = poses.iter().map(|m| toe_point(skel, m, sj)).collect();
+        let tip: Vec<Vec3> = poses.iter().map(|m| tip_point(skel, m, sj)).collect();
+        let heel_local = heel_offset(poses, &ankle, &toe, &tip, sj.ankle);
         let heel: Vec<Vec3> = poses
             .iter()
             .map(|m| m.positions[sj.ankle] + m.rotations[sj.ankle] * heel_local)
             .collect();
-        (heel, toe, tip)
+        (heel, toe, tip, heel_local)
     };
-    let (lh, lt, ltip) = points(Side::Left);
-    let (rh, rt, rtip) = points(Side::Right);
+    let (lh, lt, ltip, lhl) = points(Side::Left);
+    let (rh, rt, rtip, rhl) = points(Side::Right);
     let ground_y = lh
         .iter()
         .chain(&lt)
@@ -268,7 +293,7 @@ pub fn detect_in(
         .max(enter);
     let half = ((params.speed_window_s / dt / 2.0).round() as usize).max(1);
     let floor_half = ((params.floor_window_s / dt).round() as usize).max(1);
-    let foot = |heel: Vec<Vec3>, toe: Vec<Vec3>| {
+    let foot = |heel: Vec<Vec3>, toe: Vec<Vec3>, heel_local: Vec3| {
         let low_still = |track: &[Vec3]| -> Vec<bool> {
             let heights: Vec<f32> = track.iter().map(|p| p.y).collect();
             let floor = rolling_min(&heights, floor_half);
@@ -315,6 +340,7 @@ pub fn detect_in(
             plants: spans(&planted),
             heel,
             toe,
+            heel_local,
         }
     };
     let lowest: Vec<f32> = (0..poses.len())
@@ -329,8 +355,8 @@ pub fn detect_in(
     Contacts {
         ground_y,
         local_ground,
-        left: foot(lh, lt),
-        right: foot(rh, rt),
+        left: foot(lh, lt, lhl),
+        right: foot(rh, rt, rhl),
         speed_thresholds: (enter, leave),
     }
 }

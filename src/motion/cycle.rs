@@ -78,6 +78,7 @@ pub struct BaseClip {
     root_travel: Vec<Vec3>,
     support: [Vec<Option<Support>>; 2],
     stance: [Vec<PhaseInterval>; 2],
+    heel_local: [Vec3; 2],
     source_start: usize,
 }
 
@@ -170,6 +171,7 @@ impl BaseClip {
             root_travel,
             support,
             stance,
+            heel_local: [contacts.left.heel_local, contacts.right.heel_local],
             source_start: start + skip,
         }
     }
@@ -218,6 +220,42 @@ impl BaseClip {
     /// (per-frame root motion; frame n is the stride).
     pub fn root_travel(&self) -> &[Vec3] {
         &self.root_travel
+    }
+
+    /// The heel point of one foot in its ankle joint's frame (see
+    /// [`contact::heel_offset`]).
+    pub fn heel_local(&self, side: Side) -> Vec3 {
+        self.heel_local[side_index(side)]
+    }
+
+    /// The support point of a foot (`Heel` or `Toe`) in a model pose of this clip's skeleton.
+    pub fn support_point(
+        &self,
+        model: &super::pose::ModelPose,
+        side: Side,
+        support: Support,
+    ) -> Vec3 {
+        let sj = self.joints.side(side);
+        match support {
+            Support::Heel => {
+                model.positions[sj.ankle] + model.rotations[sj.ankle] * self.heel_local(side)
+            }
+            Support::Toe => contact::toe_point(&self.skeleton, model, sj),
+        }
+    }
+
+    /// The lowest point of either foot (heel, toe, tip) in a model pose (m).
+    pub fn lowest_foot_point(&self, model: &super::pose::ModelPose) -> f32 {
+        Side::BOTH
+            .iter()
+            .map(|&side| {
+                let sj = self.joints.side(side);
+                let heel = self.support_point(model, side, Support::Heel).y;
+                let toe = contact::toe_point(&self.skeleton, model, sj).y;
+                let tip = contact::tip_point(&self.skeleton, model, sj).y;
+                heel.min(toe).min(tip)
+            })
+            .fold(f32::INFINITY, f32::min)
     }
 
     /// The stance phases of one foot.

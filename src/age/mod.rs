@@ -1,0 +1,17 @@
+//! The paper's method: turning one walk into the walk of an older person.
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`params`] | [`AgeParams`] and [`PostureType`]: what an aged walk is made of, validated |
+//! | [`posture`] | the bend of each posture type and how it spreads over a spine |
+//! | [`deform`] | [`Deformer`]: stride and arm scaling, posture bend, root lowering, per pose |
+//! | [`model`] | [`AgeModel`]: age in years (and sex) to parameters, calibrated by measurement |
+
+pub mod deform;
+pub mod model;
+pub mod params;
+pub mod posture;
+
+pub use deform::{DeformScratch, Deformer};
+pub use model::{AgeModel, Sex};
+pub use params::{AgeParams, ParamError, PostureType};

@@ -1,0 +1,340 @@
+//! The age model: an age in years (and optionally sex and a seed) to [`AgeParams`].
+//!
+//! - **Speed** relative to a 20–29-year-old of the same sex follows Bohannon & Andrews 2011
+//!   (comfortable walking speed by decade, `LITERATURE.md`), placed at the decade midpoints (25,
+//!   35, … 75; the 80–99 row at 85) and joined by a monotone cubic (Fritsch–Carlson), flat
+//!   outside 25–85. Without a sex, the mean of the men's and women's rows.
+//! - **Cadence** does not change with age (Öberg et al. 1993; Samson et al. 2001): tempo stays 1,
+//!   so the stride carries the whole change of speed.
+//! - **Posture** (our design choice, labelled as such: no prevalence by type is published):
+//!   curvature grows as a smoothstep from 0 at age 50 to 1 at 90 (0.5 at 70, matching thoracic
+//!   kyphosis rising from about 41° in the 20s to 60° over 70), and the type is drawn from a mix
+//!   that shifts with age towards the flexed and hand-on-knee types (Takai 2017: the flexed type
+//!   progresses with age). Without a seed the most likely type is used.
+//! - **Calibrated by measurement**: the posture changes the stride too (bent knees), so the
+//!   stride reduction that gives the norm's speed is found by generating walks and measuring them
+//!   with [`crate::gait`] ([`AgeModel::calibrate`]), not from the formula's intent.
+
+use super::params::{AgeParams, PostureType, REDUCTION_RANGE};
+use crate::gait;
+use crate::locomotion::WalkGenerator;
+use crate::motion::contact::ContactParams;
+
+/// Sex, for the speed norms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Sex {
+    /// Women's norms.
+    Female,
+    /// Men's norms.
+    Male,
+}
+
+impl std::str::FromStr for Sex {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Sex, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "female" | "f" | "woman" | "women" => Ok(Sex::Female),
+            "male" | "m" | "man" | "men" => Ok(Sex::Male),
+            _ => Err(format!("unknown sex `{s}`: use female or male")),
+        }
+    }
+}
+
+/// Decade midpoints of the speed table.
+const NORM_AGES: [f32; 7] = [25.0, 35.0, 45.0, 55.0, 65.0, 75.0, 85.0];
+/// Bohannon & Andrews 2011, comfortable walking speed (m/s) by decade, men.
+pub const SPEED_MEN: [f32; 7] = [1.36, 1.43, 1.43, 1.43, 1.34, 1.26, 0.97];
+/// Bohannon & Andrews 2011, comfortable walking speed (m/s) by decade, women.
+pub const SPEED_WOMEN: [f32; 7] = [1.34, 1.34, 1.39, 1.31, 1.24, 1.13, 0.94];
+
+/// Monotone cubic (Fritsch–Carlson) interpolation through `(xs, ys)`, flat outside.
+fn monotone_cubic(xs: &[f32], ys: &[f32], x: f32) -> f32 {
+    let n = xs.len();
+    if x <= xs[0] {
+        return ys[0];
+    }
+    if x >= xs[n - 1] {
+        return ys[n - 1];
+    }
+    let d: Vec<f32> = (0..n - 1)
+        .map(|i| (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]))
+        .collect();
+    let mut m = vec![0.0; n];
+    m[0] = d[0];
+    m[n - 1] = d[n - 2];
+    for i in 1..n - 1 {
+        m[i] = if d[i - 1] * d[i] <= 0.0 {
+            0.0
+        } else {
+            (d[i - 1] + d[i]) / 2.0
+        };
+    }
+    for i in 0..n - 1 {
+        if d[i] == 0.0 {
+            m[i] = 0.0;
+            m[i + 1] = 0.0;
+        } else {
+            let (a, b) = (m[i] / d[i], m[i + 1] / d[i]);
+            let s = a * a + b * b;
+            if s > 9.0 {
+                let t = 3.0 / s.sqrt();
+                m[i] = t * a * d[i];
+                m[i + 1] = t * b * d[i];
+            }
+        }
+    }
+    let i = (0..n - 1).find(|&i| x < xs[i + 1]).unwrap_or(n - 2);
+    let h = xs[i + 1] - xs[i];
+    let t = (x - xs[i]) / h;
+    let (t2, t3) = (t * t, t * t * t);
+    (2.0 * t3 - 3.0 * t2 + 1.0) * ys[i]
+        + (t3 - 2.0 * t2 + t) * h * m[i]
+        + (-2.0 * t3 + 3.0 * t2) * ys[i + 1]
+        + (t3 - t2) * h * m[i + 1]
+}
+
+/// Comfortable walking speed at `age` (m/s), from the norms.
+pub fn norm_speed(age: f32, sex: Option<Sex>) -> f32 {
+    let men = monotone_cubic(&NORM_AGES, &SPEED_MEN, age);
+    let women = monotone_cubic(&NORM_AGES, &SPEED_WOMEN, age);
+    match sex {
+        Some(Sex::Male) => men,
+        Some(Sex::Female) => women,
+        None => 0.5 * (men + women),
+    }
+}
+
+/// Walking speed at `age` relative to a 20–29-year-old of the same sex.
+pub fn speed_ratio(age: f32, sex: Option<Sex>) -> f32 {
+    norm_speed(age, sex) / norm_speed(25.0, sex)
+}
+
+/// Mean curvature at `age` (design choice): smoothstep from 0 at 50 to 1 at 90.
+pub fn mean_curvature(age: f32) -> f32 {
+    let x = ((age - 50.0) / 40.0).clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+/// The posture mix at `age` (design choice): probabilities of none, extended, S-shaped, flexed,
+/// hand-on-knee.
+pub fn posture_mix(age: f32) -> [f32; 5] {
+    if age < 50.0 {
+        [1.0, 0.0, 0.0, 0.0, 0.0]
+    } else if age < 65.0 {
+        [0.6, 0.3, 0.1, 0.0, 0.0]
+    } else if age < 75.0 {
+        [0.25, 0.3, 0.25, 0.2, 0.0]
+    } else if age < 85.0 {
+        [0.1, 0.2, 0.25, 0.35, 0.1]
+    } else {
+        [0.0, 0.1, 0.2, 0.45, 0.25]
+    }
+}
+
+const MIX_TYPES: [Option<PostureType>; 5] = [
+    None,
+    Some(PostureType::Extended),
+    Some(PostureType::SShaped),
+    Some(PostureType::Flexed),
+    Some(PostureType::HandOnKnee),
+];
+
+/// SplitMix64: a tiny, stable generator, so a seed gives the same crowd on every platform and
+/// every version of any random-number crate.
+fn splitmix(state: &mut u64) -> f32 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// Posture type and curvature for `age`: the most likely type and the mean curvature without a
+/// seed, a draw from the mix (and a curvature of 0.75–1.25 × the mean) with one.
+pub fn posture_for_age(age: f32, seed: Option<u64>) -> (Option<PostureType>, f32) {
+    let mix = posture_mix(age);
+    let c = mean_curvature(age);
+    match seed {
+        None => {
+            let k = (0..5)
+                .max_by(|&a, &b| mix[a].total_cmp(&mix[b]).then(b.cmp(&a)))
+                .unwrap_or(0);
+            (MIX_TYPES[k], if MIX_TYPES[k].is_some() { c } else { 0.0 })
+        }
+        Some(s) => {
+            let mut state = s ^ (age.to_bits() as u64).rotate_left(17);
+            let u = splitmix(&mut state);
+            let mut acc = 0.0;
+            let mut k = 0;
+            for (i, p) in mix.iter().enumerate() {
+                acc += p;
+                if u < acc {
+                    k = i;
+                    break;
+                }
+                k = i;
+            }
+            let spread = 0.75 + 0.5 * splitmix(&mut state);
+            let t = MIX_TYPES[k];
+            (
+                t,
+                if t.is_some() {
+                    (c * spread).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                },
+            )
+        }
+    }
+}
+
+/// Curvatures at which the calibration measures each posture type.
+const CAL_CURVATURES: [f32; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+/// Stride reductions at which it measures.
+const CAL_REDUCTIONS: [f32; 2] = [0.0, 0.4];
+
+/// Maps an age to parameters, with a calibration of measured speed against stride reduction
+/// for each posture type and curvature.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgeModel {
+    /// Per posture (none, then the four types), per calibration curvature: the measured speed
+    /// ratio (to the unchanged walk) at each calibration stride reduction.
+    table: Vec<[[f32; 2]; 5]>,
+}
+
+impl AgeModel {
+    /// The model without measurement: speed ratio taken as `1 − stride reduction`.
+    pub fn uncalibrated() -> AgeModel {
+        let row = CAL_REDUCTIONS.map(|r| 1.0 - r);
+        AgeModel {
+            table: vec![[row; 5]; 5],
+        }
+    }
+
+    /// Measures the generated walks of `generator` (two cycles each, with `gait::analyze`) to
+    /// calibrate the stride reduction against speed.
+    pub fn calibrate(generator: &WalkGenerator) -> AgeModel {
+        let measure = |p: &AgeParams| {
+            let clip = generator.generate(p, 3);
+            gait::analyze(&clip, generator.base.joints(), &ContactParams::default())
+                .map(|r| r.speed_mps)
+                .unwrap_or(f32::NAN)
+        };
+        let base = measure(&AgeParams::default());
+        let mut table = Vec::with_capacity(5);
+        for posture in MIX_TYPES {
+            let mut rows = [[0.0; 2]; 5];
+            for (ci, &c) in CAL_CURVATURES.iter().enumerate() {
+                for (ri, &r) in CAL_REDUCTIONS.iter().enumerate() {
+                    let p = AgeParams {
+                        posture,
+                        curvature: c,
+                        stride_reduction: r,
+                        ..Default::default()
+                    };
+                    let s = measure(&p) / base;
+                    rows[ci][ri] = if s.is_finite() { s } else { 1.0 - r };
+                }
+            }
+            table.push(rows);
+        }
+        AgeModel { table }
+    }
+
+    /// Measured speed ratio at stride reduction 0 and 0.4 for a posture and curvature
+    /// (interpolated between the calibration curvatures).
+    fn speed_line(&self, posture: Option<PostureType>, curvature: f32) -> [f32; 2] {
+        let k = MIX_TYPES.iter().position(|t| *t == posture).unwrap_or(0);
+        let x = curvature.clamp(0.0, 1.0) * (CAL_CURVATURES.len() - 1) as f32;
+        let i = (x as usize).min(CAL_CURVATURES.len() - 2);
+        let w = x - i as f32;
+        let (a, b) = (self.table[k][i], self.table[k][i + 1]);
+        [a[0] + (b[0] - a[0]) * w, a[1] + (b[1] - a[1]) * w]
+    }
+
+    /// The stride reduction that gives `target` speed ratio with this posture (linear in the
+    /// reduction between the two calibration points), clamped to the allowed range.
+    pub fn stride_reduction_for(
+        &self,
+        target: f32,
+        posture: Option<PostureType>,
+        curvature: f32,
+    ) -> f32 {
+        let [s0, s1] = self.speed_line(posture, curvature);
+        let slope = (s1 - s0) / (CAL_REDUCTIONS[1] - CAL_REDUCTIONS[0]);
+        let r = if slope.abs() > 1e-4 {
+            (target - s0) / slope
+        } else {
+            1.0 - target
+        };
+        if r.is_finite() {
+            r.clamp(REDUCTION_RANGE.0, REDUCTION_RANGE.1)
+        } else {
+            0.0
+        }
+    }
+
+    /// Parameters for a person of `age` years: the posture from [`posture_for_age`], the stride
+    /// reduction that gives the norm's speed ratio, constant cadence.
+    pub fn params(&self, age: f32, sex: Option<Sex>, seed: Option<u64>) -> AgeParams {
+        let age = if age.is_finite() {
+            age.clamp(0.0, 120.0)
+        } else {
+            25.0
+        };
+        let (posture, curvature) = posture_for_age(age, seed);
+        let target = speed_ratio(age, sex);
+        AgeParams {
+            posture,
+            curvature,
+            stride_reduction: self.stride_reduction_for(target, posture, curvature),
+            arm_reduction: None,
+            tempo: 1.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn norms_pass_through_the_table_and_stay_monotone_between() {
+        for (i, &a) in NORM_AGES.iter().enumerate() {
+            assert!((norm_speed(a, Some(Sex::Male)) - SPEED_MEN[i]).abs() < 1e-5);
+            assert!((norm_speed(a, Some(Sex::Female)) - SPEED_WOMEN[i]).abs() < 1e-5);
+        }
+        // Between 65 and 85 the speed only falls.
+        let v: Vec<f32> = (65..=85).map(|a| norm_speed(a as f32, None)).collect();
+        assert!(v.windows(2).all(|w| w[1] <= w[0] + 1e-6), "{v:?}");
+        assert!((speed_ratio(85.0, Some(Sex::Male)) - 0.97 / 1.36).abs() < 1e-5);
+        assert_eq!(speed_ratio(10.0, None), 1.0);
+    }
+
+    #[test]
+    fn posture_follows_age_and_seeds_are_deterministic() {
+        assert_eq!(posture_for_age(30.0, Some(7)), (None, 0.0));
+        assert_eq!(posture_for_age(80.0, None).0, Some(PostureType::Flexed));
+        assert_eq!(
+            posture_for_age(80.0, Some(3)),
+            posture_for_age(80.0, Some(3))
+        );
+        let kinds: std::collections::HashSet<_> =
+            (0..200).map(|s| posture_for_age(88.0, Some(s)).0).collect();
+        assert!(kinds.len() >= 3, "{kinds:?}");
+        assert!(mean_curvature(70.0) == 0.5 && mean_curvature(40.0) == 0.0);
+    }
+
+    #[test]
+    fn uncalibrated_model_inverts_one_minus_r() {
+        let m = AgeModel::uncalibrated();
+        let p = m.params(85.0, Some(Sex::Male), None);
+        assert!(
+            (p.stride_reduction - (1.0 - 0.97 / 1.36)).abs() < 1e-4,
+            "{p:?}"
+        );
+        assert!(p.validate().is_ok());
+        assert_eq!(m.params(f32::NAN, None, None).stride_reduction, 0.0);
+    }
+}

@@ -1,5 +1,6 @@
 //! The deformation of one pose: stride and arm-swing scaling about a neutral pose, then the
-//! posture bend, then the root lowered so the feet stay on the ground.
+//! posture bend. Keeping the feet on the ground (the root lowered as the knees bend) and planted
+//! is the job of [`crate::locomotion`], which knows which foot is down.
 //!
 //! All bends are defined about the body's own axes in model space (the flexion axis is
 //! `up × forward`, forward being the base cycle's walking direction) and converted into each
@@ -45,7 +46,6 @@ pub struct Deformer {
 #[derive(Clone, Debug, Default)]
 pub struct DeformScratch {
     model: ModelPose,
-    model_out: ModelPose,
     pitch: Vec<f32>,
 }
 
@@ -204,8 +204,9 @@ impl Deformer {
             pitch[joints.head] = 0.0;
             for side in Side::BOTH {
                 let s = joints.side(side);
-                pitch[s.hip] = tau;
-                pitch[s.knee] = -tau;
+                // A bone pointing down moves forward under a negative pitch.
+                pitch[s.hip] = -tau;
+                pitch[s.knee] = tau;
                 pitch[s.ankle] = 0.0;
                 pitch[s.upper_arm] = (profile.arm_forward_deg * c).to_radians();
             }
@@ -226,17 +227,6 @@ impl Deformer {
                 };
                 out.rotations[j] =
                     (Quat::from_axis_angle(axis.normalize(), delta) * out.rotations[j]).normalize();
-            }
-        }
-
-        // 3. Lower (or raise) the root so the lowest foot point is where it was.
-        if c > 0.0 || p.stride_reduction != 0.0 {
-            forward_kinematics(skel, pose, &mut scratch.model);
-            forward_kinematics(skel, out, &mut scratch.model_out);
-            let dy =
-                base.lowest_foot_point(&scratch.model) - base.lowest_foot_point(&scratch.model_out);
-            if dy.is_finite() {
-                out.translations[0].y += dy;
             }
         }
     }

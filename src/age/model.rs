@@ -140,7 +140,7 @@ const MIX_TYPES: [Option<PostureType>; 5] = [
     Some(PostureType::HandOnKnee),
 ];
 
-/// SplitMix64: a tiny, stable generator, so a seed gives the same crowd on every platform and
+/// `SplitMix64`: a tiny, stable generator, so a seed gives the same crowd on every platform and
 /// every version of any random-number crate.
 fn splitmix(state: &mut u64) -> f32 {
     *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);

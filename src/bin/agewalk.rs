@@ -1,12 +1,15 @@
 //! `agewalk`: the command-line tool.
 //! - `agewalk info FILE.bvh`: joints, roles found, units detected, frames, fps, duration;
 //! - `agewalk analyze FILE.bvh [--json]`: gait figures (speed, stride, cadence, angles, skate);
-//! - `agewalk cycle FILE.bvh -o OUT.bvh [--cycles N]`: the extracted base cycle as BVH.
+//! - `agewalk cycle FILE.bvh -o OUT.bvh [--cycles N]`: the extracted base cycle as BVH;
+//! - `agewalk age FILE.bvh -o OUT.bvh [--age Y] [--posture ...]`: the walk of an older person.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use agewalk::age::{AgeModel, AgeParams, PostureType, Sex};
 use agewalk::gait;
+use agewalk::locomotion::WalkGenerator;
 use agewalk::motion::contact::ContactParams;
 use agewalk::motion::cycle::{BaseClip, CycleParams};
 use agewalk::motion::{self, LoadOptions, RoleOverrides, UnitsChoice, bvh};
@@ -68,6 +71,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Write the walk of an older person: N cycles travelling forward, feet locked, in the input's
+    /// skeleton, joint order, channel layout and units.
+    Age(AgeArgs),
     /// Write the extracted base gait cycle as BVH (in metres).
     Cycle {
         #[command(flatten)]
@@ -81,6 +87,45 @@ enum Command {
     },
 }
 
+#[derive(clap::Args)]
+struct AgeArgs {
+    #[command(flatten)]
+    clip: ClipArgs,
+    /// Output file.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Age in years: sets posture, curvature and stride from the norms (calibrated on this clip).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=120))]
+    age: Option<u32>,
+    /// Sex for the speed norms: female or male (default: their mean).
+    #[arg(long)]
+    sex: Option<Sex>,
+    /// Posture type: none, extended, s-shaped, flexed or hand-on-knee.
+    #[arg(long)]
+    posture: Option<String>,
+    /// Curvature rate, 0..1.
+    #[arg(long)]
+    curvature: Option<f32>,
+    /// Stride reduction, -0.25..1.
+    #[arg(long)]
+    stride_reduction: Option<f32>,
+    /// Arm-swing reduction, -0.25..1 (default: the stride reduction).
+    #[arg(long)]
+    arm_reduction: Option<f32>,
+    /// Cadence factor, 0.5..1.5.
+    #[arg(long)]
+    tempo: Option<f32>,
+    /// Number of gait cycles to write.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    cycles: u32,
+    /// Seed for the age model's posture draw (without it: the most likely posture for the age).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// The paper's example: flexed, curvature 0.5, stride reduction 0.5.
+    #[arg(long)]
+    paper: bool,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -91,6 +136,7 @@ fn main() -> ExitCode {
             output,
             cycles,
         } => cycle(&clip, &output, cycles as usize),
+        Command::Age(args) => age(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -230,6 +276,64 @@ fn cycle(args: &ClipArgs, output: &std::path::Path, cycles: usize) -> Result<(),
         base.duration(),
         base.stride().length(),
         base.source_start()
+    );
+    Ok(())
+}
+
+fn age(args: &AgeArgs) -> Result<(), String> {
+    let path = args.clip.path();
+    let loaded = motion::load_file(&path, &args.clip.options()?).map_err(|e| e.to_string())?;
+    let base = BaseClip::from_walk(&loaded.clip, &loaded.joints, &CycleParams::default())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let generator = WalkGenerator::new(base);
+    let mut params = if args.paper {
+        AgeParams::paper_example()
+    } else {
+        AgeParams::default()
+    };
+    if let Some(age) = args.age {
+        let model = AgeModel::calibrate(&generator);
+        params = model.params(age as f32, args.sex, args.seed);
+    }
+    if let Some(p) = &args.posture {
+        params.posture = if p.eq_ignore_ascii_case("none") {
+            None
+        } else {
+            Some(p.parse::<PostureType>()?)
+        };
+        if params.posture.is_some() && params.curvature == 0.0 && args.curvature.is_none() {
+            params.curvature = 0.5;
+        }
+    }
+    if let Some(c) = args.curvature {
+        params.curvature = c;
+    }
+    if let Some(r) = args.stride_reduction {
+        params.stride_reduction = r;
+    }
+    if let Some(a) = args.arm_reduction {
+        params.arm_reduction = Some(a);
+    }
+    if let Some(t) = args.tempo {
+        params.tempo = t;
+    }
+    params
+        .validate()
+        .map_err(|e| format!("bad parameters: {e}"))?;
+    let mut clip = generator.generate(&params, args.cycles as usize);
+    clip.scale(1.0 / loaded.units.metres_per_unit());
+    std::fs::write(&args.output, bvh::write(&clip))
+        .map_err(|e| format!("{}: {e}", args.output.display()))?;
+    eprintln!(
+        "wrote {}: {} cycle(s), posture {}, curvature {:.2}, stride reduction {:.3}, arm reduction {:.3}, tempo {:.2}, in {}",
+        args.output.display(),
+        args.cycles,
+        params.posture.map_or("none".to_string(), |p| p.to_string()),
+        params.effective_curvature(),
+        params.stride_reduction,
+        params.arm(),
+        params.tempo,
+        loaded.units
     );
     Ok(())
 }

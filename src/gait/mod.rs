@@ -14,7 +14,8 @@
 //!   frames (0 = straight knee);
 //! - **arm swing** (deg): range of the upper arm's sagittal angle, mean of both arms;
 //! - **foot slide** (mm/s): mean horizontal speed of the supporting point (heel, or toe after
-//!   heel-off) of a planted foot, leaving out the first and last frame of each plant; speeds are
+//!   heel-off) of a planted foot, leaving out the touch-down and lift-off (the first and last
+//!   1/20 s of each plant, at least one frame); speeds are
 //!   taken over the contact detector's smoothing window (1/30 s by default, inside the plant), as
 //!   frame-to-frame differences at 120 fps turn 1 mm of marker jitter into 120 mm/s;
 //! - **skate ratio**: the foot-skating ratio of Guided Motion Diffusion (2023): a foot is in contact
@@ -28,6 +29,9 @@ use crate::motion::clip::Clip;
 use crate::motion::contact::{self, ContactParams, Contacts};
 use crate::motion::pose::ModelPose;
 use crate::motion::roles::{JointMap, Side};
+
+/// Time at each end of a plant left out of the foot slide: the touch-down and lift-off (s).
+pub const TRANSITION_S: f32 = 0.05;
 
 /// GMD's contact height (m).
 pub const SKATE_CONTACT_HEIGHT: f32 = 0.05;
@@ -187,17 +191,17 @@ fn measure(
                 let shank = m.positions[sj.ankle] - m.positions[sj.knee];
                 knee.push(thigh.angle_between(shank).to_degrees());
             }
-            // Interior frames only (not touch-down or lift-off), speed over the contact
-            // detector's smoothing window, kept inside the plant, of the same point at both ends.
-            for f in (s.start + 1)..s.end.saturating_sub(1) {
+            // Interior frames only: touch-down and lift-off (TRANSITION_S at each end of the
+            // plant) are left out. Speeds over the contact detector's smoothing window, kept
+            // inside that interior, of the same point at both ends.
+            let edge = ((TRANSITION_S / dt).round() as usize).max(1);
+            let (lo, hi) = (s.start + edge, s.end.saturating_sub(edge));
+            for f in lo..hi {
                 let track = match foot.support[f] {
                     Some(contact::Support::Toe) => &foot.toe,
                     _ => &foot.heel,
                 };
-                let (a, b) = (
-                    f.saturating_sub(half).max(s.start + 1),
-                    (f + half).min(s.end - 2),
-                );
+                let (a, b) = (f.saturating_sub(half).max(lo), (f + half).min(hi - 1));
                 if b > a {
                     slide.push(horizontal(track[b] - track[a]).length() / ((b - a) as f32 * dt));
                 }

@@ -16,6 +16,7 @@ pub mod bvh;
 pub mod clip;
 pub mod contact;
 pub mod cycle;
+pub mod ik;
 pub mod pose;
 pub mod roles;
 pub mod skeleton;

@@ -12,7 +12,9 @@
 //!   plane, positive forward;
 //! - **knee flexion in stance** (deg): mean of 180° minus the thigh–shank angle over planted
 //!   frames (0 = straight knee);
-//! - **arm swing** (deg): range of the upper arm's sagittal angle, mean of both arms;
+//! - **arm swing** (deg): range of the upper arm's sagittal angle relative to the trunk (a
+//!   shoulder flexion angle: the arm seen from the chest, the chest held at its mean orientation),
+//!   mean of both arms;
 //! - **foot slide** (mm/s): mean horizontal speed of the supporting point (heel, or toe after
 //!   heel-off) of a planted foot, leaving out the touch-down and lift-off (the first and last
 //!   1/20 s of each plant, at least one frame); speeds are
@@ -208,12 +210,28 @@ fn measure(
             }
         }
     }
+    // Arm swing relative to the trunk (a shoulder angle): the chest's own sway is taken out by
+    // seeing each upper arm from the chest's frame, placed at the chest's mean orientation.
+    let chest = *joints.spine.last().unwrap_or(&joints.pelvis);
+    let chest_mean = {
+        let first = poses[a].rotations[chest];
+        let sum = poses[a..=b].iter().fold(glam::Vec4::ZERO, |acc, m| {
+            let q = m.rotations[chest];
+            acc + if q.dot(first) < 0.0 {
+                -glam::Vec4::from(q)
+            } else {
+                glam::Vec4::from(q)
+            }
+        });
+        glam::Quat::from_vec4(sum).normalize()
+    };
     let arm_swing = mean(Side::BOTH.iter().map(|&side| {
         let sj = joints.side(side);
         let angles: Vec<f32> = poses[a..=b]
             .iter()
             .map(|m| {
                 let u = m.positions[sj.forearm] - m.positions[sj.upper_arm];
+                let u = chest_mean * (m.rotations[chest].inverse() * u);
                 u.dot(forward).atan2(-u.y).to_degrees()
             })
             .collect();

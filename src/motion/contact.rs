@@ -207,10 +207,13 @@ pub fn mean_root_speed(poses: &[ModelPose], frame_time: f32) -> f32 {
     dist / ((poses.len() - 1) as f32 * frame_time)
 }
 
-/// The heel point in the ankle joint's frame: the point on the floor straight under the ankle in
-/// the flattest, lowest frame of the foot (least ankle + toe height), so that it rotates with the
-/// foot. When the foot rolls over the heel after heel strike this point stays put while the ankle
-/// above it moves forward.
+/// The heel point in the ankle joint's frame: the point on the floor straight under the ankle
+/// while the foot is flat, carried with the foot. "Flat" frames are those in which both the
+/// ankle and the toe are within 1 cm of their lowest heights (within [`FLAT_WINDOW_S`] of the
+/// frame, so a drifting floor is followed); the floor there is the lower of the toe and the tip,
+/// and the offset is averaged over all flat frames (the flattest frame alone if there are none).
+/// When the foot rolls over the heel after heel strike this point stays put while the ankle above
+/// it moves forward.
 pub fn heel_offset(
     poses: &[ModelPose],
     ankle: &[Vec3],
@@ -218,14 +221,35 @@ pub fn heel_offset(
     tip: &[Vec3],
     ankle_joint: usize,
 ) -> Vec3 {
-    let Some(flat) = (0..poses.len())
-        .min_by(|&a, &b| (ankle[a].y + toe[a].y).total_cmp(&(ankle[b].y + toe[b].y)))
-    else {
+    let n = poses.len();
+    if n == 0 {
         return Vec3::ZERO;
+    }
+    let ay: Vec<f32> = ankle.iter().map(|p| p.y).collect();
+    let ty: Vec<f32> = toe.iter().map(|p| p.y).collect();
+    let half = n.min(FLAT_WINDOW_FRAMES);
+    let (amin, tmin) = (rolling_min(&ay, half), rolling_min(&ty, half));
+    let offset = |f: usize| {
+        poses[f].rotations[ankle_joint].inverse()
+            * Vec3::new(0.0, toe[f].y.min(tip[f].y) - ankle[f].y, 0.0)
     };
-    let floor = ankle[flat].y.min(toe[flat].y).min(tip[flat].y);
-    poses[flat].rotations[ankle_joint].inverse() * Vec3::new(0.0, floor - ankle[flat].y, 0.0)
+    let flat: Vec<usize> = (0..n)
+        .filter(|&f| ay[f] - amin[f] < 0.01 && ty[f] - tmin[f] < 0.01)
+        .collect();
+    if flat.is_empty() {
+        let f = (0..n)
+            .min_by(|&a, &b| (ay[a] + ty[a]).total_cmp(&(ay[b] + ty[b])))
+            .unwrap_or(0);
+        return offset(f);
+    }
+    flat.iter().map(|&f| offset(f)).sum::<Vec3>() / flat.len() as f32
 }
+
+/// Window (either side, frames) of the flat-foot test of [`heel_offset`]: 72 frames, 0.6 s at
+/// 120 fps.
+pub const FLAT_WINDOW_FRAMES: usize = 72;
+/// The same window in seconds at 120 fps, for the docs.
+pub const FLAT_WINDOW_S: f32 = 0.6;
 
 /// The toe point of one foot in a model pose: the toe joint, or the ankle's end site.
 pub fn toe_point(

@@ -20,7 +20,7 @@ use glam::{Quat, Vec3};
 use super::params::AgeParams;
 use super::posture::{PostureProfile, spread};
 use crate::motion::cycle::BaseClip;
-use crate::motion::pose::{ModelPose, Pose, forward_kinematics};
+use crate::motion::pose::{ModelPose, Pose, forward_kinematics, mean_rotation};
 use crate::motion::roles::Side;
 
 /// Per-base-clip data of the deformation, computed once and shared by every agent.
@@ -47,23 +47,6 @@ pub struct Deformer {
 pub struct DeformScratch {
     model: ModelPose,
     pitch: Vec<f32>,
-}
-
-/// Mean of unit quaternions that lie close together (sign-aligned sum, normalised).
-fn mean_rotation(qs: impl Iterator<Item = Quat>) -> Quat {
-    let mut first: Option<Quat> = None;
-    let mut sum = glam::Vec4::ZERO;
-    for q in qs {
-        let f = *first.get_or_insert(q);
-        let v = glam::Vec4::from(q);
-        sum += if f.dot(q) < 0.0 { -v } else { v };
-    }
-    let q = Quat::from_vec4(sum);
-    if q.length_squared() > 1e-12 {
-        q.normalize()
-    } else {
-        Quat::IDENTITY
-    }
 }
 
 impl Deformer {

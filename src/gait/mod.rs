@@ -213,18 +213,8 @@ fn measure(
     // Arm swing relative to the trunk (a shoulder angle): the chest's own sway is taken out by
     // seeing each upper arm from the chest's frame, placed at the chest's mean orientation.
     let chest = *joints.spine.last().unwrap_or(&joints.pelvis);
-    let chest_mean = {
-        let first = poses[a].rotations[chest];
-        let sum = poses[a..=b].iter().fold(glam::Vec4::ZERO, |acc, m| {
-            let q = m.rotations[chest];
-            acc + if q.dot(first) < 0.0 {
-                -glam::Vec4::from(q)
-            } else {
-                glam::Vec4::from(q)
-            }
-        });
-        glam::Quat::from_vec4(sum).normalize()
-    };
+    let chest_mean =
+        crate::motion::pose::mean_rotation(poses[a..=b].iter().map(|m| m.rotations[chest]));
     let arm_swing = mean(Side::BOTH.iter().map(|&side| {
         let sj = joints.side(side);
         let angles: Vec<f32> = poses[a..=b]

@@ -82,6 +82,24 @@ pub fn rotation_angle(a: Quat, b: Quat) -> f32 {
     2.0 * (a.inverse() * b).xyz().length().min(1.0).asin()
 }
 
+/// Mean of unit quaternions that lie close together (the sum with signs aligned to the first,
+/// normalised); identity for none.
+pub fn mean_rotation(qs: impl Iterator<Item = Quat>) -> Quat {
+    let mut first: Option<Quat> = None;
+    let mut sum = glam::Vec4::ZERO;
+    for q in qs {
+        let f = *first.get_or_insert(q);
+        let v = glam::Vec4::from(q);
+        sum += if f.dot(q) < 0.0 { -v } else { v };
+    }
+    let q = Quat::from_vec4(sum);
+    if q.length_squared() > 1e-12 {
+        q.normalize()
+    } else {
+        Quat::IDENTITY
+    }
+}
+
 /// Forward kinematics: composes the local transforms of `pose` down the hierarchy into `out`.
 ///
 /// One pass in joint order (parents come first, a [`Skeleton`] invariant). `out` is resized if

@@ -7,7 +7,7 @@
 use agewalk::age::{AgeModel, AgeParams, PostureType, Sex};
 use agewalk::gait;
 use agewalk::locomotion::WalkGenerator;
-use agewalk::motion::contact::ContactParams;
+
 use agewalk::motion::cycle::{BaseClip, CycleParams};
 use agewalk::motion::{LoadOptions, load_file};
 
@@ -20,7 +20,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let generator = WalkGenerator::new(base);
     let row = |label: String, p: &AgeParams| -> Result<(), Box<dyn std::error::Error>> {
         let clip = generator.generate(p, 4);
-        let r = gait::analyze(&clip, generator.base.joints(), &ContactParams::default())?;
+        let r = gait::analyze(
+            &clip,
+            generator.base.joints(),
+            &generator.base.contact_params(),
+        )?;
         println!(
             "| {label} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
             r.speed_mps,

@@ -31,7 +31,7 @@ fn generator() -> &'static WalkGenerator {
 
 fn measure_with(g: &WalkGenerator, p: &AgeParams) -> GaitReport {
     let clip = g.generate(p, 3);
-    gait::analyze(&clip, g.base.joints(), &ContactParams::default()).unwrap()
+    gait::analyze(&clip, g.base.joints(), &g.base.contact_params()).unwrap()
 }
 
 fn measure(p: &AgeParams) -> GaitReport {

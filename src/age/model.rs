@@ -18,7 +18,6 @@
 use super::params::{AgeParams, PostureType, REDUCTION_RANGE};
 use crate::gait;
 use crate::locomotion::WalkGenerator;
-use crate::motion::contact::ContactParams;
 
 /// Sex, for the speed norms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -217,9 +216,13 @@ impl AgeModel {
     pub fn calibrate(generator: &WalkGenerator) -> AgeModel {
         let measure = |p: &AgeParams| {
             let clip = generator.generate(p, 3);
-            gait::analyze(&clip, generator.base.joints(), &ContactParams::default())
-                .map(|r| r.speed_mps)
-                .unwrap_or(f32::NAN)
+            gait::analyze(
+                &clip,
+                generator.base.joints(),
+                &generator.base.contact_params(),
+            )
+            .map(|r| r.speed_mps)
+            .unwrap_or(f32::NAN)
         };
         let base = measure(&AgeParams::default());
         let mut table = Vec::with_capacity(5);

@@ -43,7 +43,8 @@ fn horizontal(v: Vec3) -> Vec3 {
 
 /// Foot locking over a sequence of frames: the root follows the pivot foot (horizontally) and
 /// keeps its support point at the height it has in the undeformed base pose; the other planted
-/// foot is held on its anchor by two-bone IK, released smoothly when it lifts.
+/// foot is held on its anchor by two-bone IK, released smoothly when it lifts; a swinging foot is
+/// lifted by IK wherever it would pass lower than in the base pose.
 #[derive(Clone, Debug, Default)]
 pub struct FootLock {
     selector: PivotSelector,
@@ -137,9 +138,20 @@ impl FootLock {
                 None => {
                     self.held[i] = None;
                     let (d, t) = self.release[i];
-                    let left = 1.0 - (t + dt) / RELEASE_S;
-                    if left > 0.0 && d.length_squared() > 1e-12 {
-                        let target = model.positions[sj.ankle] + d * left;
+                    let left = (1.0 - (t + dt) / RELEASE_S).max(0.0);
+                    let mut shift = d * left;
+                    // A swinging foot never goes lower than it is in the base pose (bent knees
+                    // would otherwise dip it into the ground before touch-down).
+                    let lift = [Support::Heel, Support::Toe]
+                        .map(|s| {
+                            base.support_point(base_model, side, s).y
+                                - base.support_point(model, side, s).y
+                        })
+                        .into_iter()
+                        .fold(0.0f32, f32::max);
+                    shift.y = shift.y.max(lift);
+                    if shift.length_squared() > 1e-12 {
+                        let target = model.positions[sj.ankle] + shift;
                         two_bone_ik(skel, pose, model, chain, target, flexion_axis);
                         touched = true;
                     }

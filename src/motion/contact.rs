@@ -54,6 +54,10 @@ pub struct ContactParams {
     /// (s), so a floor that is not level (a drifting capture, a slope) is followed. Default 0.6,
     /// half a gait cycle: every foot is down at least once in any such window of a walk.
     pub floor_window_s: f32,
+    /// The heel points of the left and right foot in their ankle frames, when known (a walk
+    /// generated from a base cycle has its base's); `None` estimates them from the clip with
+    /// [`heel_offset`]. Default `None`.
+    pub heel_offsets: Option<[Vec3; 2]>,
 }
 
 impl Default for ContactParams {
@@ -68,6 +72,7 @@ impl Default for ContactParams {
             min_plant_s: 0.08,
             max_gap_s: 0.04,
             floor_window_s: 0.6,
+            heel_offsets: None,
         }
     }
 }
@@ -245,6 +250,10 @@ pub fn heel_offset(
     flat.iter().map(|&f| offset(f)).sum::<Vec3>() / flat.len() as f32
 }
 
+/// How far the heel must rise above the toe (each over its own floor, m) for the support to
+/// pass from heel to toe: 1 cm.
+pub const HEEL_OFF_RISE: f32 = 0.01;
+
 /// Window (either side, frames) of the flat-foot test of [`heel_offset`]: 72 frames, 0.6 s at
 /// 120 fps.
 pub const FLAT_WINDOW_FRAMES: usize = 72;
@@ -292,7 +301,10 @@ pub fn detect_in(
         let ankle: Vec<Vec3> = poses.iter().map(|m| m.positions[sj.ankle]).collect();
         let toe: Vec<Vec3> = poses.iter().map(|m| toe_point(skel, m, sj)).collect();
         let tip: Vec<Vec3> = poses.iter().map(|m| tip_point(skel, m, sj)).collect();
-        let heel_local = heel_offset(poses, &ankle, &toe, &tip, sj.ankle);
+        let heel_local = match params.heel_offsets {
+            Some(known) => known[usize::from(side == Side::Right)],
+            None => heel_offset(poses, &ankle, &toe, &tip, sj.ankle),
+        };
         let heel: Vec<Vec3> = poses
             .iter()
             .map(|m| m.positions[sj.ankle] + m.rotations[sj.ankle] * heel_local)
@@ -318,6 +330,12 @@ pub fn detect_in(
     let half = ((params.speed_window_s / dt / 2.0).round() as usize).max(1);
     let floor_half = ((params.floor_window_s / dt).round() as usize).max(1);
     let foot = |heel: Vec<Vec3>, toe: Vec<Vec3>, heel_local: Vec3| {
+        let rise = |track: &[Vec3]| -> Vec<f32> {
+            let heights: Vec<f32> = track.iter().map(|p| p.y).collect();
+            let floor = rolling_min(&heights, floor_half);
+            heights.iter().zip(&floor).map(|(y, lo)| y - lo).collect()
+        };
+        let (heel_rise, toe_rise) = (rise(&heel), rise(&toe));
         let low_still = |track: &[Vec3]| -> Vec<bool> {
             let heights: Vec<f32> = track.iter().map(|p| p.y).collect();
             let floor = rolling_min(&heights, floor_half);
@@ -350,8 +368,11 @@ pub fn detect_in(
             .iter()
             .enumerate()
             .map(|(f, &p)| {
+                // The heel holds while it is down and not clearly above the toe; once it has
+                // risen HEEL_OFF_RISE over the toe the foot turns about the toe.
                 p.then(|| {
-                    if heel_on[f] || !toe_on[f] {
+                    let heel_down = heel_on[f] && heel_rise[f] < toe_rise[f] + HEEL_OFF_RISE;
+                    if heel_down || !toe_on[f] {
                         Support::Heel
                     } else {
                         Support::Toe

@@ -228,6 +228,15 @@ impl BaseClip {
         self.heel_local[side_index(side)]
     }
 
+    /// Contact parameters for measuring walks generated from this cycle: the defaults with this
+    /// cycle's heel points, so the measure looks at the points the foot lock holds.
+    pub fn contact_params(&self) -> ContactParams {
+        ContactParams {
+            heel_offsets: Some(self.heel_local),
+            ..ContactParams::default()
+        }
+    }
+
     /// The support point of a foot (`Heel` or `Toe`) in a model pose of this clip's skeleton.
     pub fn support_point(
         &self,

@@ -1,7 +1,7 @@
 //! Whole aged walks: the base cycle sampled, deformed, travelling forward and foot-locked (the
 //! paper's §2.4 done offline, plus a second-foot hold by IK), as a [`Clip`] of the base skeleton.
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 
 use super::PivotSelector;
 use crate::age::{AgeParams, DeformScratch, Deformer};
@@ -41,126 +41,207 @@ fn horizontal(v: Vec3) -> Vec3 {
     Vec3::new(v.x, 0.0, v.z)
 }
 
-/// Foot locking over a sequence of frames: the root follows the pivot foot (horizontally) and
-/// keeps its support point at the height it has in the undeformed base pose; the other planted
-/// foot is held on its anchor by two-bone IK, released smoothly when it lifts; a swinging foot is
-/// lifted by IK wherever it would pass lower than in the base pose.
-#[derive(Clone, Debug, Default)]
+/// One frame's inputs to [`FootLock::apply`].
+#[derive(Clone, Copy, Debug)]
+pub struct LockInput<'a> {
+    /// The base cycle (support points, heel offsets).
+    pub base: &'a BaseClip,
+    /// The deformer's flexion axis (the IK's fallback bending plane).
+    pub flexion_axis: Vec3,
+    /// The undeformed base pose at this phase, model space (ground heights come from it).
+    pub base_model: &'a ModelPose,
+    /// Support of the left and right foot at this phase.
+    pub support: [Option<Support>; 2],
+    /// Seconds since the last frame.
+    pub dt: f32,
+    /// The walk's steady travel (model space, m/s): what the body moves by when no planted foot
+    /// carries it (a switch of pivot with the old one already lifted, or the lock switched off).
+    pub travel_velocity: Vec3,
+    /// World height of the base cycle's model-space `y = 0`: the ground's height minus the base
+    /// cycle's own ground height (0 offline, where the clip keeps its heights).
+    pub height_bias: f32,
+}
+
+/// The stance-foot lock, in the world.
+///
+/// The pose is in place in model space; the lock owns the map from model space to the world, a
+/// heading (a turn about +Y) and an offset. Each frame the offset is solved so the pivot foot's
+/// support point stays on its anchor in the world (horizontally) and at the height it has in the
+/// base pose (vertically): the agent travels by its own feet, and a change of heading turns the
+/// body about the planted foot. The other planted foot is held on its own anchor by two-bone IK
+/// and released smoothly when it lifts; a swinging foot is lifted by IK wherever it would pass
+/// lower than in the base pose. The same lock makes the offline walks ([`generate_walk`]) and
+/// runs per agent in the ECS.
+#[derive(Clone, Debug)]
 pub struct FootLock {
     selector: PivotSelector,
     anchor: Vec3,
-    anchor_offset: Vec3,
     offset: Vec3,
+    heading: Quat,
     held: [Option<(Support, Vec3)>; 2],
     release: [(Vec3, f32); 2],
+    fresh: bool,
+}
+
+impl Default for FootLock {
+    fn default() -> FootLock {
+        FootLock::new(Vec3::ZERO, Quat::IDENTITY)
+    }
 }
 
 impl FootLock {
-    /// A lock with nothing planted yet.
-    pub fn new() -> FootLock {
-        FootLock::default()
+    /// A lock whose model space starts at `offset` in the world, turned by `heading`.
+    pub fn new(offset: Vec3, heading: Quat) -> FootLock {
+        FootLock {
+            selector: PivotSelector::new(),
+            anchor: Vec3::ZERO,
+            offset,
+            heading,
+            held: [None; 2],
+            release: [(Vec3::ZERO, 0.0); 2],
+            fresh: true,
+        }
     }
 
-    /// The current horizontal correction of the root.
+    /// World position of the model-space origin.
     pub fn offset(&self) -> Vec3 {
         self.offset
     }
 
-    /// Locks one frame. `base_model` is the undeformed base pose (for ground heights), `pose` the
-    /// deformed pose already carried along its travel; `model` is recomputed for the result.
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "one frame's full state, all needed"
-    )]
-    pub fn apply(
-        &mut self,
-        base: &BaseClip,
-        flexion_axis: Vec3,
-        base_model: &ModelPose,
-        support: [Option<Support>; 2],
-        dt: f32,
-        pose: &mut Pose,
-        model: &mut ModelPose,
-    ) {
+    /// Model-to-world rotation.
+    pub fn heading(&self) -> Quat {
+        self.heading
+    }
+
+    /// Turns the body; the next [`FootLock::apply`] keeps the planted foot where it is, so the
+    /// turn happens about it.
+    pub fn set_heading(&mut self, heading: Quat) {
+        self.heading = heading;
+    }
+
+    /// The world position of a model-space point.
+    pub fn to_world(&self, p: Vec3) -> Vec3 {
+        self.heading * p + self.offset
+    }
+
+    /// The world anchor of the pivot foot, if one is planted.
+    pub fn anchor(&self) -> Option<(Side, Vec3)> {
+        self.selector.current().map(|p| (p.side, self.anchor))
+    }
+
+    /// Forgets all anchors: the next [`FootLock::apply`] plants afresh where the feet are.
+    pub fn release_all(&mut self) {
+        let (offset, heading) = (self.offset, self.heading);
+        *self = FootLock::new(offset, heading);
+    }
+
+    /// Moves the body by root motion instead of locking (the lock switched off): the offset
+    /// travels by the input's travel velocity and the lowest foot point keeps the base pose's
+    /// height.
+    pub fn root_motion(&mut self, input: &LockInput, pose: &Pose, model: &mut ModelPose) {
+        forward_kinematics(input.base.skeleton(), pose, model);
+        self.offset += horizontal(self.heading * input.travel_velocity) * input.dt;
+        let dy = input.base.lowest_foot_point(input.base_model) + input.height_bias
+            - input.base.lowest_foot_point(model);
+        if dy.is_finite() {
+            self.offset.y = dy;
+        }
+        self.release_all();
+    }
+
+    /// Locks one frame. `pose` is the deformed pose in place (model space); on return it carries
+    /// the IK holds and `model` is its forward kinematics. World = `heading · model + offset`.
+    pub fn apply(&mut self, input: &LockInput, pose: &mut Pose, model: &mut ModelPose) {
+        let base = input.base;
         let skel = base.skeleton();
         forward_kinematics(skel, pose, model);
-        let (pivot, changed) = self.selector.update(support);
-        // Height: the pivot's support point where it is in the base pose; else the lowest point.
-        let dy = match pivot {
+        let before = self.selector.current();
+        let (pivot, mut changed) = self.selector.update(input.support);
+        changed |= self.fresh;
+        match pivot {
             Some(pv) => {
-                base.support_point(base_model, pv.side, pv.support).y
-                    - base.support_point(model, pv.side, pv.support).y
+                let p = base.support_point(model, pv.side, pv.support);
+                if changed {
+                    // Carry the body through the switch first: on the old pivot's point while
+                    // that still holds, else by the walk's own travel; then plant the new point
+                    // where that puts it.
+                    match before.filter(|_| !self.fresh) {
+                        Some(old) => {
+                            let q = self.heading * base.support_point(model, old.side, old.support);
+                            self.offset.x = self.anchor.x - q.x;
+                            self.offset.z = self.anchor.z - q.z;
+                        }
+                        None if !self.fresh => {
+                            self.offset += self.heading * (input.travel_velocity * input.dt)
+                        }
+                        None => {}
+                    }
+                    self.anchor = self.to_world(p);
+                }
+                let hp = self.heading * p;
+                self.offset.x = self.anchor.x - hp.x;
+                self.offset.z = self.anchor.z - hp.z;
+                let target_y =
+                    base.support_point(input.base_model, pv.side, pv.support).y + input.height_bias;
+                self.offset.y = target_y - p.y;
             }
-            None => base.lowest_foot_point(base_model) - base.lowest_foot_point(model),
-        };
-        // Horizontal: the pivot's support point stays on its anchor.
-        let mut shift = Vec3::new(0.0, if dy.is_finite() { dy } else { 0.0 }, 0.0);
-        if let Some(pv) = pivot {
-            let point = base.support_point(model, pv.side, pv.support);
-            if changed {
-                self.anchor = point;
-                self.anchor_offset = self.offset;
+            None => {
+                let dy = base.lowest_foot_point(input.base_model) + input.height_bias
+                    - base.lowest_foot_point(model);
+                if dy.is_finite() {
+                    self.offset.y = dy;
+                }
             }
-            self.offset = self.anchor_offset + horizontal(self.anchor - point);
         }
-        shift += self.offset;
-        pose.translations[0] += shift;
-        for p in &mut model.positions {
-            *p += shift;
+        self.fresh = false;
+        if self.offset.is_nan() {
+            self.offset = Vec3::ZERO;
         }
-        // The other feet: hold planted ones on their anchors, release lifted ones smoothly.
-        let mut touched = false;
+        let to_model = self.heading.inverse();
         for (i, side) in Side::BOTH.into_iter().enumerate() {
             let sj = base.joints().side(side);
             let chain = [sj.hip, sj.knee, sj.ankle];
-            match support[i] {
+            let is_pivot = pivot.is_some_and(|p| p.side == side);
+            let shift_model = match input.support[i] {
                 Some(s) => {
-                    let point = base.support_point(model, side, s);
-                    let ground = base.support_point(base_model, side, s).y;
-                    // Horizontal position held from the plant; height as in the base pose now.
-                    // A switch from heel to toe keeps the hold's displacement, so nothing pops.
+                    let w = self.to_world(base.support_point(model, side, s));
+                    let ground =
+                        base.support_point(input.base_model, side, s).y + input.height_bias;
+                    // Horizontal position held from the plant (a heel-to-toe switch keeps the
+                    // hold's displacement, so nothing pops); height as in the base pose now.
                     let mut anchor = match self.held[i] {
                         Some((held_s, a)) if held_s == s => a,
-                        Some(_) => point + self.release[i].0,
-                        None => point,
+                        Some(_) => w + self.release[i].0,
+                        None => w,
                     };
                     anchor.y = ground;
                     self.held[i] = Some((s, anchor));
-                    let is_pivot = pivot.is_some_and(|p| p.side == side);
-                    let d = anchor - point;
-                    if !is_pivot && d.length_squared() > 1e-12 {
-                        let target = model.positions[sj.ankle] + d;
-                        two_bone_ik(skel, pose, model, chain, target, flexion_axis);
-                        touched = true;
-                    }
-                    self.release[i] = (if is_pivot { Vec3::ZERO } else { d }, 0.0);
+                    let d = if is_pivot { Vec3::ZERO } else { anchor - w };
+                    self.release[i] = (d, 0.0);
+                    to_model * d
                 }
                 None => {
                     self.held[i] = None;
                     let (d, t) = self.release[i];
-                    let left = (1.0 - (t + dt) / RELEASE_S).max(0.0);
-                    let mut shift = d * left;
-                    // A swinging foot never goes lower than it is in the base pose (bent knees
-                    // would otherwise dip it into the ground before touch-down).
+                    let left = (1.0 - (t + input.dt) / RELEASE_S).max(0.0);
+                    self.release[i] = (d, t + input.dt);
+                    let mut shift = to_model * (d * left);
+                    // A swinging foot never goes lower than in the base pose.
                     let lift = [Support::Heel, Support::Toe]
                         .map(|s| {
-                            base.support_point(base_model, side, s).y
-                                - base.support_point(model, side, s).y
+                            base.support_point(input.base_model, side, s).y + input.height_bias
+                                - (base.support_point(model, side, s).y + self.offset.y)
                         })
                         .into_iter()
                         .fold(0.0f32, f32::max);
                     shift.y = shift.y.max(lift);
-                    if shift.length_squared() > 1e-12 {
-                        let target = model.positions[sj.ankle] + shift;
-                        two_bone_ik(skel, pose, model, chain, target, flexion_axis);
-                        touched = true;
-                    }
-                    self.release[i] = (d, t + dt);
+                    shift
                 }
-            }
-            if touched {
+            };
+            if shift_model.length_squared() > 1e-12 && shift_model.is_finite() {
+                let target = model.positions[sj.ankle] + shift_model;
+                two_bone_ik(skel, pose, model, chain, target, input.flexion_axis);
                 forward_kinematics(skel, pose, model);
-                touched = false;
             }
         }
     }
@@ -180,36 +261,34 @@ pub fn generate_walk(
     let dt = base.frame_time();
     let cycle_time = base.duration() / p.tempo;
     let frames = (cycles.max(1) as f32 * cycle_time / dt).round() as usize + 1;
-    let travel_per_cycle = base.stride() * (1.0 - p.stride_reduction);
 
     let mut sample = Pose::default();
     let mut pose = Pose::default();
     let mut scratch = DeformScratch::default();
     let mut base_model = ModelPose::for_skeleton(skel);
     let mut model = ModelPose::for_skeleton(skel);
-    let mut lock = FootLock::new();
+    let mut lock = FootLock::new(Vec3::ZERO, Quat::IDENTITY);
     let mut rotations = Vec::with_capacity(frames * nj);
     let mut translations = Vec::with_capacity(frames * nj);
     for f in 0..frames {
-        let cycles_done = f as f32 * dt / cycle_time;
-        let phase = cycles_done.fract();
+        let phase = (f as f32 * dt / cycle_time).fract();
         base.sample(phase, &mut sample);
         forward_kinematics(skel, &sample, &mut base_model);
         deformer.deform(base, &sample, &p, &mut pose, &mut scratch);
-        pose.translations[0] += travel_per_cycle * cycles_done;
-        let support = [
-            base.support_at(Side::Left, phase),
-            base.support_at(Side::Right, phase),
-        ];
-        lock.apply(
+        let input = LockInput {
             base,
-            deformer.flexion_axis(),
-            &base_model,
-            support,
+            flexion_axis: deformer.flexion_axis(),
+            base_model: &base_model,
+            support: [
+                base.support_at(Side::Left, phase),
+                base.support_at(Side::Right, phase),
+            ],
             dt,
-            &mut pose,
-            &mut model,
-        );
+            travel_velocity: base.stride() * (1.0 - p.stride_reduction) / cycle_time,
+            height_bias: 0.0,
+        };
+        lock.apply(&input, &mut pose, &mut model);
+        pose.translations[0] += lock.offset();
         rotations.extend_from_slice(&pose.rotations);
         translations.extend_from_slice(&pose.translations);
     }

@@ -254,6 +254,9 @@ pub fn heel_offset(
 /// pass from heel to toe: 1 cm.
 pub const HEEL_OFF_RISE: f32 = 0.01;
 
+/// Frames the toe criterion must hold for heel-off to be taken.
+pub const HEEL_OFF_FRAMES: usize = 3;
+
 /// Window (either side, frames) of the flat-foot test of [`heel_offset`]: 72 frames, 0.6 s at
 /// 120 fps.
 pub const FLAT_WINDOW_FRAMES: usize = 72;
@@ -364,22 +367,26 @@ pub fn detect_in(
             (params.max_gap_s / dt).round() as usize,
             (params.min_plant_s / dt).round() as usize,
         );
-        let support = planted
-            .iter()
-            .enumerate()
-            .map(|(f, &p)| {
-                // The heel holds while it is down and not clearly above the toe; once it has
-                // risen HEEL_OFF_RISE over the toe the foot turns about the toe.
-                p.then(|| {
-                    let heel_down = heel_on[f] && heel_rise[f] < toe_rise[f] + HEEL_OFF_RISE;
-                    if heel_down || !toe_on[f] {
-                        Support::Heel
-                    } else {
-                        Support::Toe
-                    }
-                })
-            })
-            .collect();
+        // The heel holds while it is down and not clearly above the toe; once it has risen
+        // HEEL_OFF_RISE over the toe (for HEEL_OFF_FRAMES frames running, or to the end of the
+        // plant) the foot turns about the toe until it lifts: heel-off is one-way in a plant, so
+        // the support never flickers.
+        let toe_frame =
+            |f: usize| toe_on[f] && !(heel_on[f] && heel_rise[f] < toe_rise[f] + HEEL_OFF_RISE);
+        let mut support = vec![None; planted.len()];
+        for span in spans(&planted) {
+            let off = (span.start..span.end)
+                .find(|&f| (f..(f + HEEL_OFF_FRAMES).min(span.end)).all(toe_frame))
+                .unwrap_or(span.end);
+            for (f, s) in support
+                .iter_mut()
+                .enumerate()
+                .take(span.end)
+                .skip(span.start)
+            {
+                *s = Some(if f < off { Support::Heel } else { Support::Toe });
+            }
+        }
         FootContacts {
             support,
             plants: spans(&planted),

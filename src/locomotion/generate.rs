@@ -172,7 +172,7 @@ impl FootLock {
                             self.offset.z = self.anchor.z - q.z;
                         }
                         None if !self.fresh => {
-                            self.offset += self.heading * (input.travel_velocity * input.dt)
+                            self.offset += self.heading * (input.travel_velocity * input.dt);
                         }
                         None => {}
                     }

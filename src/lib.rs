@@ -2,12 +2,20 @@
 #![forbid(unsafe_code)]
 
 pub mod age;
+pub mod ecs;
 pub mod gait;
 pub mod locomotion;
 pub mod motion;
 
 /// The types most users need.
 pub mod prelude {
+    #[doc(hidden)]
+    pub use crate::age::{AgeModel, AgeParams, PostureType, Sex};
+    #[doc(hidden)]
+    pub use crate::ecs::{
+        AgeSpec, AgeWalk, AgeWalkClip, AgeWalkPlugin, AgeWalkSettings, AgeWalkSystems, BaseClip,
+        Walker, WalkerPose,
+    };
     #[doc(hidden)]
     pub use crate::motion::{
         Clip, JointMap, LoadOptions, LoadedClip, ModelPose, Pose, Skeleton, Units, UnitsChoice,

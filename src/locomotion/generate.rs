@@ -129,6 +129,12 @@ impl FootLock {
         self.selector.current().map(|p| (p.side, self.anchor))
     }
 
+    /// The world anchor of a planted foot (its support and where that point is held; the height
+    /// is the base pose's at the last frame), `None` in swing.
+    pub fn held(&self, side: Side) -> Option<(Support, Vec3)> {
+        self.held[usize::from(side == Side::Right)]
+    }
+
     /// Forgets all anchors: the next [`FootLock::apply`] plants afresh where the feet are.
     pub fn release_all(&mut self) {
         let (offset, heading) = (self.offset, self.heading);
@@ -138,8 +144,8 @@ impl FootLock {
     /// Moves the body by root motion instead of locking (the lock switched off): the offset
     /// travels by the input's travel velocity and the lowest foot point keeps the base pose's
     /// height.
-    pub fn root_motion(&mut self, input: &LockInput, pose: &Pose, model: &mut ModelPose) {
-        forward_kinematics(input.base.skeleton(), pose, model);
+    /// `model` must be the forward kinematics of the frame's pose.
+    pub fn root_motion(&mut self, input: &LockInput, model: &ModelPose) {
         self.offset += horizontal(self.heading * input.travel_velocity) * input.dt;
         let dy = input.base.lowest_foot_point(input.base_model) + input.height_bias
             - input.base.lowest_foot_point(model);
@@ -149,12 +155,12 @@ impl FootLock {
         self.release_all();
     }
 
-    /// Locks one frame. `pose` is the deformed pose in place (model space); on return it carries
-    /// the IK holds and `model` is its forward kinematics. World = `heading · model + offset`.
+    /// Locks one frame. `pose` is the deformed pose in place (model space) and `model` its
+    /// forward kinematics; on return `pose` carries the IK holds and `model` still matches it.
+    /// World = `heading · model + offset`.
     pub fn apply(&mut self, input: &LockInput, pose: &mut Pose, model: &mut ModelPose) {
         let base = input.base;
         let skel = base.skeleton();
-        forward_kinematics(skel, pose, model);
         let before = self.selector.current();
         let (pivot, mut changed) = self.selector.update(input.support);
         changed |= self.fresh;
@@ -162,21 +168,33 @@ impl FootLock {
             Some(pv) => {
                 let p = base.support_point(model, pv.side, pv.support);
                 if changed {
-                    // Carry the body through the switch first: on the old pivot's point while
-                    // that still holds, else by the walk's own travel; then plant the new point
-                    // where that puts it.
-                    match before.filter(|_| !self.fresh) {
-                        Some(old) => {
-                            let q = self.heading * base.support_point(model, old.side, old.support);
-                            self.offset.x = self.anchor.x - q.x;
-                            self.offset.z = self.anchor.z - q.z;
+                    let i = usize::from(pv.side == Side::Right);
+                    match self.held[i] {
+                        // Already held (by IK) on this point: it stays where it is held.
+                        Some((s, a)) if s == pv.support => self.anchor = a,
+                        _ => {
+                            // Carry the body through the switch on the old pivot's point while
+                            // that foot is still down, else by the walk's own travel; then plant
+                            // the new point where that puts it.
+                            match before.filter(|_| !self.fresh) {
+                                Some(old)
+                                    if input.support[usize::from(old.side == Side::Right)]
+                                        .is_some() =>
+                                {
+                                    let q = self.heading
+                                        * base.support_point(model, old.side, old.support);
+                                    self.offset.x = self.anchor.x - q.x;
+                                    self.offset.z = self.anchor.z - q.z;
+                                }
+                                _ if !self.fresh => {
+                                    self.offset +=
+                                        self.heading * (input.travel_velocity * input.dt);
+                                }
+                                _ => {}
+                            }
+                            self.anchor = self.to_world(p);
                         }
-                        None if !self.fresh => {
-                            self.offset += self.heading * (input.travel_velocity * input.dt);
-                        }
-                        None => {}
                     }
-                    self.anchor = self.to_world(p);
                 }
                 let hp = self.heading * p;
                 self.offset.x = self.anchor.x - hp.x;
@@ -287,6 +305,7 @@ pub fn generate_walk(
             travel_velocity: base.stride() * (1.0 - p.stride_reduction) / cycle_time,
             height_bias: 0.0,
         };
+        forward_kinematics(skel, &pose, &mut model);
         lock.apply(&input, &mut pose, &mut model);
         pose.translations[0] += lock.offset();
         rotations.extend_from_slice(&pose.rotations);

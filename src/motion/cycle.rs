@@ -79,6 +79,7 @@ pub struct BaseClip {
     support: [Vec<Option<Support>>; 2],
     stance: [Vec<PhaseInterval>; 2],
     heel_local: [Vec3; 2],
+    ground_y: f32,
     source_start: usize,
 }
 
@@ -160,7 +161,7 @@ impl BaseClip {
             support[si] = (start..end).map(|f| foot.support[f]).collect();
             stance[si] = phase_intervals(&support[si]);
         }
-        BaseClip {
+        let mut base = BaseClip {
             skeleton: clip.skeleton().clone(),
             joints: joints.clone(),
             frame_time: clip.frame_time(),
@@ -172,8 +173,19 @@ impl BaseClip {
             support,
             stance,
             heel_local: [contacts.left.heel_local, contacts.right.heel_local],
+            ground_y: 0.0,
             source_start: start + skip,
-        }
+        };
+        let mut pose = Pose::default();
+        let mut model = super::pose::ModelPose::for_skeleton(&base.skeleton);
+        base.ground_y = (0..n)
+            .map(|f| {
+                base.sample(f as f32 / n as f32, &mut pose);
+                super::pose::forward_kinematics(&base.skeleton, &pose, &mut model);
+                base.lowest_foot_point(&model)
+            })
+            .fold(f32::INFINITY, f32::min);
+        base
     }
 
     /// The skeleton (metres).
@@ -220,6 +232,11 @@ impl BaseClip {
     /// (per-frame root motion; frame n is the stride).
     pub fn root_travel(&self) -> &[Vec3] {
         &self.root_travel
+    }
+
+    /// Height of the ground in the cycle's model space: the lowest foot point over the cycle (m).
+    pub fn ground_y(&self) -> f32 {
+        self.ground_y
     }
 
     /// The heel point of one foot in its ankle joint's frame (see

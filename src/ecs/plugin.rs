@@ -1,0 +1,129 @@
+//! [`AgeWalkPlugin`]: the asset, the resources and the ordered systems.
+
+use bevy::prelude::*;
+
+use super::asset::{BaseClip, BaseClipLoader};
+use super::systems;
+
+/// The stages of an agent's frame, in order, in [`Update`]. Put steering
+/// [`before`](IntoScheduleConfigs::before) [`AgeWalkSystems::AdvancePhase`] (it writes
+/// [`super::Walker::desired_heading`]) and anything that reads the joints after
+/// [`AgeWalkSystems::WriteTransforms`].
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AgeWalkSystems {
+    /// Track the shared clip's loading; turn [`super::AgeWalk`]s into parameters.
+    Resolve,
+    /// Step the clock: time step, parameter blend, heading, gait phase.
+    AdvancePhase,
+    /// Sample the shared base cycle at each agent's phase.
+    Sample,
+    /// Deform each pose by its agent's age parameters.
+    Deform,
+    /// Forward kinematics in each agent's model space.
+    Kinematics,
+    /// The world-space stance lock (or root motion with the lock off).
+    StanceLock,
+    /// Write joints to [`super::WalkerPose::world`] and the agent's [`Transform`].
+    WriteTransforms,
+}
+
+/// The shared clip every agent walks: set it to a loaded or added [`BaseClip`] handle.
+#[derive(Resource, Clone, Debug)]
+pub struct AgeWalkClip(pub Handle<BaseClip>);
+
+/// Global settings of the walkers.
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct AgeWalkSettings {
+    /// The stance-foot lock for every agent (each [`super::AgeWalk::lock`] too). Off plays the
+    /// clip's root motion instead, to show the foot skating the lock removes.
+    pub lock: bool,
+    /// A parameter change blends in over this time (s). Default 0.6.
+    pub blend_s: f32,
+    /// The longest time step taken in one frame (s); a longer frame (a hitch) slows the walk
+    /// instead of teleporting it. Default 1/15.
+    pub max_step_s: f32,
+}
+
+impl Default for AgeWalkSettings {
+    fn default() -> AgeWalkSettings {
+        AgeWalkSettings {
+            lock: true,
+            blend_s: 0.6,
+            max_step_s: 1.0 / 15.0,
+        }
+    }
+}
+
+/// Whether the shared clip is there, and the load error if it failed (for an app to show).
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct ClipLoadStatus {
+    /// The clip is loaded.
+    pub loaded: bool,
+    /// The load failed: the error, naming the file and line.
+    pub error: Option<String>,
+}
+
+/// Adds the [`BaseClip`] asset and its `.bvh` loader, the [`AgeWalkSettings`] and
+/// [`ClipLoadStatus`] resources, and the walkers' systems in [`Update`], in the order of
+/// [`AgeWalkSystems`]. Headless: it needs only `MinimalPlugins`, `TransformPlugin` and
+/// `AssetPlugin`. With `clip_path`, it loads that file (relative to the asset folder) as the
+/// shared [`AgeWalkClip`].
+#[derive(Clone, Debug, Default)]
+pub struct AgeWalkPlugin {
+    /// A `.bvh` to load as the shared clip at startup.
+    pub clip_path: Option<String>,
+}
+
+impl AgeWalkPlugin {
+    /// The plugin loading the shipped CMU walk (`mocap/35_01.bvh` in `assets/`).
+    pub fn with_shipped_clip() -> AgeWalkPlugin {
+        AgeWalkPlugin {
+            clip_path: Some("mocap/35_01.bvh".into()),
+        }
+    }
+}
+
+impl Plugin for AgeWalkPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_asset::<BaseClip>()
+            .init_asset_loader::<BaseClipLoader>()
+            .init_resource::<AgeWalkSettings>()
+            .init_resource::<ClipLoadStatus>()
+            .configure_sets(
+                Update,
+                (
+                    AgeWalkSystems::Resolve,
+                    AgeWalkSystems::AdvancePhase,
+                    AgeWalkSystems::Sample,
+                    AgeWalkSystems::Deform,
+                    AgeWalkSystems::Kinematics,
+                    AgeWalkSystems::StanceLock,
+                    AgeWalkSystems::WriteTransforms,
+                )
+                    .chain(),
+            )
+            .add_systems(
+                Update,
+                (
+                    (systems::track_clip_load, systems::resolve_params)
+                        .chain()
+                        .in_set(AgeWalkSystems::Resolve),
+                    systems::advance_phase.in_set(AgeWalkSystems::AdvancePhase),
+                    systems::sample_cycle.in_set(AgeWalkSystems::Sample),
+                    systems::deform_pose.in_set(AgeWalkSystems::Deform),
+                    systems::pose_kinematics.in_set(AgeWalkSystems::Kinematics),
+                    systems::stance_lock.in_set(AgeWalkSystems::StanceLock),
+                    systems::write_transforms.in_set(AgeWalkSystems::WriteTransforms),
+                ),
+            );
+        if let Some(path) = &self.clip_path {
+            let path = path.clone();
+            app.add_systems(
+                Startup,
+                move |mut commands: Commands, server: Res<AssetServer>| {
+                    commands.insert_resource(AgeWalkClip(server.load(path.clone())));
+                },
+            );
+        }
+    }
+}

@@ -1,0 +1,128 @@
+//! The walkers' whole frame (resolve → phase → sample → deform → FK → stance lock → write),
+//! headless, for a crowd of mixed ages, and the two ways of handing joints to a renderer.
+//!
+//! - `crowd_update/agewalk/N`: one `app.update()` with N agents (joints in each agent's
+//!   `WalkerPose` buffer);
+//! - `joint_output/entities/N`: the same plus copying every joint into its own entity's
+//!   `GlobalTransform` (31 joint entities per agent), the alternative to the buffer.
+//!
+//! Run with `cargo bench --bench ecs`.
+
+#![allow(
+    missing_docs,
+    reason = "criterion's macros generate undocumented items"
+)]
+
+use std::time::Duration;
+
+use agewalk::ecs::{
+    AgeSpec, AgeWalk, AgeWalkClip, AgeWalkPlugin, AgeWalkSystems, BaseClip, Walker, WalkerPose,
+};
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+
+/// The joint entities of one agent, in skeleton order.
+#[derive(Component)]
+struct JointEntities(Vec<Entity>);
+
+fn copy_to_joint_entities(
+    agents: Query<(&WalkerPose, &JointEntities)>,
+    mut joints: Query<&mut GlobalTransform>,
+) {
+    for (pose, ents) in &agents {
+        for (j, &e) in ents.0.iter().enumerate() {
+            if let (Ok(mut gt), Some(p), Some(r)) = (
+                joints.get_mut(e),
+                pose.world.positions.get(j),
+                pose.world.rotations.get(j),
+            ) {
+                *gt = GlobalTransform::from(Transform::from_translation(*p).with_rotation(*r));
+            }
+        }
+    }
+}
+
+fn crowd(clip: &BaseClip, n: usize, joint_entities: bool) -> App {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        TransformPlugin,
+        AssetPlugin::default(),
+        AgeWalkPlugin::default(),
+    ))
+    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        1.0 / 60.0,
+    )));
+    let handle = app
+        .world_mut()
+        .resource_mut::<Assets<BaseClip>>()
+        .add(clip.clone());
+    app.insert_resource(AgeWalkClip(handle));
+    let joints = clip.cycle().skeleton().len();
+    for i in 0..n {
+        let age = 20.0 + (i * 37 % 76) as f32;
+        let walk = AgeWalk::from_age_spec(AgeSpec {
+            years: age,
+            sex: None,
+            seed: Some(i as u64),
+        });
+        let pos = Vec3::new((i % 100) as f32 * 2.0, 0.0, (i / 100) as f32 * 2.0);
+        let agent = app
+            .world_mut()
+            .spawn((
+                walk,
+                Walker::new(0.0, (i as f32 * 0.618).fract()),
+                Transform::from_translation(pos),
+            ))
+            .id();
+        if joint_entities {
+            let ents: Vec<Entity> = (0..joints)
+                .map(|_| app.world_mut().spawn(GlobalTransform::default()).id())
+                .collect();
+            app.world_mut()
+                .entity_mut(agent)
+                .insert(JointEntities(ents));
+        }
+    }
+    if joint_entities {
+        app.add_systems(
+            Update,
+            copy_to_joint_entities.after(AgeWalkSystems::WriteTransforms),
+        );
+    }
+    app.finish();
+    app.cleanup();
+    for _ in 0..10 {
+        app.update();
+    }
+    app
+}
+
+fn benches(c: &mut Criterion) {
+    let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).unwrap();
+    let mut g = c.benchmark_group("crowd_update");
+    g.sample_size(20).measurement_time(Duration::from_secs(4));
+    for n in [1000, 5000] {
+        let mut app = crowd(&clip, n, false);
+        g.bench_with_input(BenchmarkId::new("agewalk", n), &n, |b, _| {
+            b.iter(|| app.update())
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("joint_output");
+    g.sample_size(20).measurement_time(Duration::from_secs(4));
+    let n = 1000;
+    let mut buffer = crowd(&clip, n, false);
+    g.bench_with_input(BenchmarkId::new("buffer", n), &n, |b, _| {
+        b.iter(|| buffer.update())
+    });
+    let mut entities = crowd(&clip, n, true);
+    g.bench_with_input(BenchmarkId::new("entities", n), &n, |b, _| {
+        b.iter(|| entities.update())
+    });
+    g.finish();
+}
+
+criterion_group!(ecs, benches);
+criterion_main!(ecs);

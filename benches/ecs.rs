@@ -106,7 +106,7 @@ fn benches(c: &mut Criterion) {
     for n in [1000, 5000] {
         let mut app = crowd(&clip, n, false);
         g.bench_with_input(BenchmarkId::new("agewalk", n), &n, |b, _| {
-            b.iter(|| app.update())
+            b.iter(|| app.update());
         });
     }
     g.finish();
@@ -115,11 +115,11 @@ fn benches(c: &mut Criterion) {
     let n = 1000;
     let mut buffer = crowd(&clip, n, false);
     g.bench_with_input(BenchmarkId::new("buffer", n), &n, |b, _| {
-        b.iter(|| buffer.update())
+        b.iter(|| buffer.update());
     });
     let mut entities = crowd(&clip, n, true);
     g.bench_with_input(BenchmarkId::new("entities", n), &n, |b, _| {
-        b.iter(|| entities.update())
+        b.iter(|| entities.update());
     });
     g.finish();
 }

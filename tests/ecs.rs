@@ -180,26 +180,43 @@ fn older_agents_walk_slower_at_the_age_models_ratios() {
 fn turning_about_the_planted_foot_keeps_it_fixed() {
     let mut app = app();
     let agents = spawn_crowd(&mut app, 30, 11);
+    let start: Vec<f32> = agents
+        .iter()
+        .map(|&e| app.world().get::<Walker>(e).unwrap().heading)
+        .collect();
     let mut worst = 0.0f32;
-    for f in 0..601 {
-        let swing = if (f / 120) % 2 == 0 {
+    // Each agent's desired heading swings 90° to its left and back, every 4 s.
+    for f in 0..721 {
+        let swing = if (f / 240) % 2 == 0 {
             std::f32::consts::FRAC_PI_2
         } else {
-            -std::f32::consts::FRAC_PI_2
+            0.0
         };
-        for &e in &agents {
-            let mut w = app.world_mut().get_mut::<Walker>(e).unwrap();
-            w.desired_heading = swing;
+        for (&e, h) in agents.iter().zip(&start) {
+            app.world_mut()
+                .get_mut::<Walker>(e)
+                .unwrap()
+                .desired_heading = h + swing;
         }
         app.update();
         worst = worst.max(worst_planted_drift(&mut app));
+        if f == 239 || f == 479 {
+            for (&e, h) in agents.iter().zip(&start) {
+                let heading = app.world().get::<Walker>(e).unwrap().heading;
+                let want = h + if f == 239 {
+                    std::f32::consts::FRAC_PI_2
+                } else {
+                    0.0
+                };
+                let err = (heading - want + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
+                    - std::f32::consts::PI;
+                assert!(
+                    err.abs() < 0.05,
+                    "frame {f}: heading {heading}, wanted {want}"
+                );
+            }
+        }
     }
-    let w = app.world().get::<Walker>(agents[0]).unwrap();
-    assert!(
-        (w.heading.abs() - std::f32::consts::FRAC_PI_2).abs() < 0.05,
-        "agents turned: heading {}",
-        w.heading
-    );
     assert!(
         worst <= 0.0005,
         "a planted foot moved {:.3} mm while turning",

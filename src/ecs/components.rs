@@ -99,7 +99,8 @@ pub struct Walker {
     pub heading: f32,
     /// Where steering wants to face; the heading turns towards it at [`Walker::turn_rate`].
     pub desired_heading: f32,
-    /// Fastest turn, radians per second. Default 2 (about 115°/s).
+    /// Fastest turn, radians per second. Default 1 (about 57°/s, a brisk walking turn; the body
+    /// turns about the planted foot, so a faster turn kinks the pelvis path at each step).
     pub turn_rate: f32,
     /// Cadence factor from steering (multiplies the age's tempo). Default 1.
     pub tempo_scale: f32,
@@ -120,7 +121,7 @@ impl Default for Walker {
             phase: 0.0,
             heading: 0.0,
             desired_heading: 0.0,
-            turn_rate: 2.0,
+            turn_rate: 1.0,
             tempo_scale: 1.0,
             current: AgeParams::default(),
             from: AgeParams::default(),

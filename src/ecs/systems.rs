@@ -128,9 +128,15 @@ pub fn advance_phase(
             };
             w.current = blend_params(&w.from, &w.target, w.blend);
         }
-        let turn = wrap_angle(w.desired_heading - w.heading);
-        let max = w.turn_rate.max(0.0) * dt;
-        w.heading = wrap_angle(w.heading + turn.clamp(-max, max));
+        // Turn on one foot only: in double support the body cannot turn about one planted foot
+        // without dragging the other.
+        let single = base.cycle().support_at(Side::Left, w.phase).is_some()
+            != base.cycle().support_at(Side::Right, w.phase).is_some();
+        if single {
+            let turn = wrap_angle(w.desired_heading - w.heading);
+            let max = w.turn_rate.max(0.0) * dt;
+            w.heading = wrap_angle(w.heading + turn.clamp(-max, max));
+        }
         let tempo = w.current.tempo * w.tempo_scale.clamp(0.25, 4.0);
         w.phase = (w.phase + dt * tempo / cycle).rem_euclid(1.0);
     });
@@ -253,6 +259,10 @@ pub fn stance_lock(
                 support: [
                     cycle.support_at(Side::Left, w.phase),
                     cycle.support_at(Side::Right, w.phase),
+                ],
+                support_speed: [
+                    cycle.support_speed_at(Side::Left, w.phase),
+                    cycle.support_speed_at(Side::Right, w.phase),
                 ],
                 dt: w.step,
                 travel_velocity: cycle.stride()

@@ -37,6 +37,9 @@ impl WalkGenerator {
 /// How long the hold of a lifted foot fades out (s).
 const RELEASE_S: f32 = 0.1;
 
+/// How long a new pivot's IK hold fades out while the body takes it up (s).
+const HANDOVER_S: f32 = 0.25;
+
 fn horizontal(v: Vec3) -> Vec3 {
     Vec3::new(v.x, 0.0, v.z)
 }
@@ -52,6 +55,9 @@ pub struct LockInput<'a> {
     pub base_model: &'a ModelPose,
     /// Support of the left and right foot at this phase.
     pub support: [Option<Support>; 2],
+    /// How fast each foot's support point moves in the source capture at this phase (m/s); see
+    /// [`BaseClip::support_speed_at`].
+    pub support_speed: [f32; 2],
     /// Seconds since the last frame.
     pub dt: f32,
     /// The walk's steady travel (model space, m/s): what the body moves by when no planted foot
@@ -80,6 +86,7 @@ pub struct FootLock {
     heading: Quat,
     held: [Option<(Support, Vec3)>; 2],
     release: [(Vec3, f32); 2],
+    handover: (Vec3, f32),
     fresh: bool,
 }
 
@@ -99,6 +106,7 @@ impl FootLock {
             heading,
             held: [None; 2],
             release: [(Vec3::ZERO, 0.0); 2],
+            handover: (Vec3::ZERO, 0.0),
             fresh: true,
         }
     }
@@ -162,16 +170,24 @@ impl FootLock {
         let base = input.base;
         let skel = base.skeleton();
         let before = self.selector.current();
-        let (pivot, mut changed) = self.selector.update(input.support);
+        let (pivot, mut changed) = self.selector.update(input.support, input.support_speed);
         changed |= self.fresh;
+        let handover_now = |h: (Vec3, f32)| h.0 * (1.0 - h.1 / HANDOVER_S).max(0.0);
         match pivot {
             Some(pv) => {
                 let p = base.support_point(model, pv.side, pv.support);
+                let i = usize::from(pv.side == Side::Right);
                 if changed {
-                    let i = usize::from(pv.side == Side::Right);
+                    let carried = handover_now(self.handover);
                     match self.held[i] {
-                        // Already held (by IK) on this point: it stays where it is held.
-                        Some((s, a)) if s == pv.support => self.anchor = a,
+                        // A foot held by IK takes the body over: it stays on its anchor, its IK
+                        // hold handed over to fade out while the body takes up the difference.
+                        Some((s, a))
+                            if s == pv.support && before.is_some_and(|b| b.side != pv.side) =>
+                        {
+                            self.anchor = a;
+                            self.handover = (self.release[i].0, 0.0);
+                        }
                         _ => {
                             // Carry the body through the switch on the old pivot's point while
                             // that foot is still down, else by the walk's own travel; then plant
@@ -182,7 +198,8 @@ impl FootLock {
                                         .is_some() =>
                                 {
                                     let q = self.heading
-                                        * base.support_point(model, old.side, old.support);
+                                        * base.support_point(model, old.side, old.support)
+                                        + carried;
                                     self.offset.x = self.anchor.x - q.x;
                                     self.offset.z = self.anchor.z - q.z;
                                 }
@@ -192,16 +209,24 @@ impl FootLock {
                                 }
                                 _ => {}
                             }
-                            self.anchor = self.to_world(p);
+                            if before.is_some_and(|b| b.side == pv.side) {
+                                // Same foot, heel to toe: its hand-over hold carries on.
+                                self.anchor = self.to_world(p) + carried;
+                            } else {
+                                self.anchor = self.to_world(p);
+                                self.handover = (Vec3::ZERO, 0.0);
+                            }
                         }
                     }
                 }
-                let hp = self.heading * p;
+                let d = handover_now(self.handover);
+                let hp = self.heading * p + d;
                 self.offset.x = self.anchor.x - hp.x;
                 self.offset.z = self.anchor.z - hp.z;
                 let target_y =
                     base.support_point(input.base_model, pv.side, pv.support).y + input.height_bias;
-                self.offset.y = target_y - p.y;
+                self.offset.y = target_y - (p.y + d.y);
+                self.handover.1 += input.dt;
             }
             None => {
                 let dy = base.lowest_foot_point(input.base_model) + input.height_bias
@@ -234,7 +259,13 @@ impl FootLock {
                     };
                     anchor.y = ground;
                     self.held[i] = Some((s, anchor));
-                    let d = if is_pivot { Vec3::ZERO } else { anchor - w };
+                    let d = if is_pivot {
+                        // The handover hold, as applied above (time already advanced).
+                        let t = (self.handover.1 - input.dt).max(0.0);
+                        self.handover.0 * (1.0 - t / HANDOVER_S).max(0.0)
+                    } else {
+                        anchor - w
+                    };
                     self.release[i] = (d, 0.0);
                     to_model * d
                 }
@@ -300,6 +331,10 @@ pub fn generate_walk(
             support: [
                 base.support_at(Side::Left, phase),
                 base.support_at(Side::Right, phase),
+            ],
+            support_speed: [
+                base.support_speed_at(Side::Left, phase),
+                base.support_speed_at(Side::Right, phase),
             ],
             dt,
             travel_velocity: base.stride() * (1.0 - p.stride_reduction) / cycle_time,

@@ -2,12 +2,16 @@
 //! paper's §2.4) and the runtime world-space lock, and the generation of whole aged walks.
 //!
 //! The pivot is the foot that holds the body: the planted foot, and in double support the one that
-//! planted first, until the other foot plants (the paper: "from one foot's plant until the other
-//! foot plants"). The point that is pinned is the foot's support point: the heel while the heel
-//! is down, the toe after heel-off. Each time the pivot or its support point changes, the new
-//! point is anchored where it is; until the next change the body is moved so that point stays on
-//! its anchor. The correction is horizontal only (the deformation already keeps the feet on the
-//! ground) and continuous: it never jumps at a switch.
+//! is stiller in the source capture. (The paper switches when the other foot plants; but a
+//! captured heel still moves forward some 3 cm in the 70 ms after touch-down, and a toe slips
+//! before lift-off, so a body that follows either stutters at every step. Here the newly planted
+//! foot is held on its touch-down spot by IK and takes the body over once it is the stiller of the
+//! two — by [`SWITCH_RATIO`] — or the old pivot lifts, its IK hold fading out while the body takes
+//! up the difference.) The point that is pinned is the foot's support
+//! point: the heel while the heel is down, the toe after heel-off. Each time the pivot or its
+//! support point changes, the new point is anchored where it is; until the next change the body
+//! is moved so that point stays on its anchor. The correction is horizontal (the height follows
+//! the base pose) and continuous: it never jumps at a switch.
 
 pub mod generate;
 
@@ -15,6 +19,10 @@ pub use generate::{FootLock, LockInput, WalkGenerator, generate_walk};
 
 use crate::motion::contact::Support;
 use crate::motion::roles::Side;
+
+/// In double support the other foot takes the body over when its support point moves slower
+/// than this fraction of the pivot's (in the source capture).
+pub const SWITCH_RATIO: f32 = 0.7;
 
 /// Which foot holds the body, and on what.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,6 +38,7 @@ pub struct Pivot {
 pub struct PivotSelector {
     current: Option<Pivot>,
     previous: [Option<Support>; 2],
+    switched: bool,
 }
 
 impl PivotSelector {
@@ -43,24 +52,33 @@ impl PivotSelector {
         self.current
     }
 
-    /// Advances by one frame with the support of each foot (`[left, right]`). Returns the pivot
-    /// and whether it (or its support point) changed, in which case the caller re-anchors.
-    pub fn update(&mut self, support: [Option<Support>; 2]) -> (Option<Pivot>, bool) {
+    /// Advances by one frame with the support of each foot (`[left, right]`) and how fast each
+    /// foot's support point moves in the source capture (m/s). Returns the pivot and whether it
+    /// (or its support point) changed, in which case the caller re-anchors.
+    pub fn update(
+        &mut self,
+        support: [Option<Support>; 2],
+        speed: [f32; 2],
+    ) -> (Option<Pivot>, bool) {
         let idx = |s: Side| usize::from(s == Side::Right);
         let before = self.current;
-        // A foot that has just planted takes over.
         let mut side = self.current.map(|p| p.side);
-        for s in Side::BOTH {
-            if support[idx(s)].is_some()
-                && self.previous[idx(s)].is_none()
-                && before.is_some_and(|p| p.side != s)
-            {
-                side = Some(s);
-            }
-        }
-        // The pivot lifted, or there is none: take whichever foot is down.
+        // The pivot lifted, or there is none: whichever foot is down takes over.
         if side.is_none_or(|s| support[idx(s)].is_none()) {
             side = Side::BOTH.into_iter().find(|&s| support[idx(s)].is_some());
+        }
+        // Both down: the other foot takes over once it is clearly the stiller (once per double
+        // support, so the body never hands back and forth).
+        let both = support[0].is_some() && support[1].is_some();
+        if !both {
+            self.switched = false;
+        }
+        if let Some(s) = side {
+            let o = s.other();
+            if both && !self.switched && speed[idx(o)] < SWITCH_RATIO * speed[idx(s)] {
+                side = Some(o);
+                self.switched = true;
+            }
         }
         self.current = side.and_then(|s| support[idx(s)].map(|support| Pivot { side: s, support }));
         self.previous = support;
@@ -73,20 +91,60 @@ mod tests {
     use super::*;
 
     #[test]
-    fn switches_when_the_other_foot_plants_and_on_heel_off() {
+    fn switches_to_the_stiller_foot_when_the_pivot_lifts_and_on_heel_off() {
         let (h, t) = (Some(Support::Heel), Some(Support::Toe));
         let mut p = PivotSelector::new();
         let steps = [
-            ([h, None], Some((Side::Left, Support::Heel)), true),
-            ([h, None], Some((Side::Left, Support::Heel)), false),
-            ([t, None], Some((Side::Left, Support::Toe)), true),
-            ([t, h], Some((Side::Right, Support::Heel)), true),
-            ([None, h], Some((Side::Right, Support::Heel)), false),
-            ([None, None], None, true),
-            ([None, t], Some((Side::Right, Support::Toe)), true),
+            (
+                [h, None],
+                [0.1, 3.0],
+                Some((Side::Left, Support::Heel)),
+                true,
+            ),
+            (
+                [h, None],
+                [0.1, 3.0],
+                Some((Side::Left, Support::Heel)),
+                false,
+            ),
+            (
+                [t, None],
+                [0.1, 3.0],
+                Some((Side::Left, Support::Toe)),
+                true,
+            ),
+            // the right heel lands still skidding: the left toe keeps the body
+            ([t, h], [0.1, 0.5], Some((Side::Left, Support::Toe)), false),
+            ([t, h], [0.1, 0.08], Some((Side::Left, Support::Toe)), false),
+            // the left toe starts to slip: the settled right heel takes over, and keeps it
+            (
+                [t, h],
+                [0.3, 0.08],
+                Some((Side::Right, Support::Heel)),
+                true,
+            ),
+            (
+                [t, h],
+                [0.01, 0.08],
+                Some((Side::Right, Support::Heel)),
+                false,
+            ),
+            (
+                [None, h],
+                [2.0, 0.05],
+                Some((Side::Right, Support::Heel)),
+                false,
+            ),
+            ([None, None], [2.0, 2.0], None, true),
+            (
+                [None, t],
+                [2.0, 0.1],
+                Some((Side::Right, Support::Toe)),
+                true,
+            ),
         ];
-        for (i, (support, want, changed)) in steps.into_iter().enumerate() {
-            let (got, ch) = p.update(support);
+        for (i, (support, speed, want, changed)) in steps.into_iter().enumerate() {
+            let (got, ch) = p.update(support, speed);
             assert_eq!(got.map(|p| (p.side, p.support)), want, "step {i}");
             assert_eq!(ch, changed, "step {i}");
         }

@@ -77,6 +77,7 @@ pub struct BaseClip {
     stride: Vec3,
     root_travel: Vec<Vec3>,
     support: [Vec<Option<Support>>; 2],
+    support_speed: [Vec<f32>; 2],
     stance: [Vec<PhaseInterval>; 2],
     heel_local: [Vec3; 2],
     ground_y: f32,
@@ -156,10 +157,21 @@ impl BaseClip {
 
         let mut support = [Vec::with_capacity(n), Vec::with_capacity(n)];
         let mut stance = [Vec::new(), Vec::new()];
+        let mut support_speed = [Vec::with_capacity(n), Vec::with_capacity(n)];
+        let half =
+            ((params.contacts.speed_window_s / clip.frame_time() / 2.0).round() as usize).max(1);
         for (si, side) in Side::BOTH.into_iter().enumerate() {
             let foot = contacts.foot(side);
             support[si] = (start..end).map(|f| foot.support[f]).collect();
             stance[si] = phase_intervals(&support[si]);
+            let heel = contact::horizontal_speeds(&foot.heel, clip.frame_time(), half);
+            let toe = contact::horizontal_speeds(&foot.toe, clip.frame_time(), half);
+            support_speed[si] = (start..end)
+                .map(|f| match foot.support[f] {
+                    Some(Support::Toe) => toe[f],
+                    _ => heel[f],
+                })
+                .collect();
         }
         let mut base = BaseClip {
             skeleton: clip.skeleton().clone(),
@@ -171,6 +183,7 @@ impl BaseClip {
             stride,
             root_travel,
             support,
+            support_speed,
             stance,
             heel_local: [contacts.left.heel_local, contacts.right.heel_local],
             ground_y: 0.0,
@@ -293,6 +306,14 @@ impl BaseClip {
     pub fn support_at(&self, side: Side, phase: f32) -> Option<Support> {
         let f = ((phase.rem_euclid(1.0) * self.frames as f32) as usize).min(self.frames - 1);
         self.support[side_index(side)][f]
+    }
+
+    /// How fast a foot's support point moves over the ground in the source capture at `phase`
+    /// (m/s): near 0 for a well-planted foot, higher while a heel still skids after touch-down or
+    /// a toe slips before lift-off. The lock lets the stiller foot carry the body.
+    pub fn support_speed_at(&self, side: Side, phase: f32) -> f32 {
+        let f = ((phase.rem_euclid(1.0) * self.frames as f32) as usize).min(self.frames - 1);
+        self.support_speed[side_index(side)][f]
     }
 
     /// Fraction of the cycle that each foot is planted.

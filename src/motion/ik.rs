@@ -1,7 +1,7 @@
 //! Analytic two-bone inverse kinematics (hip–knee–ankle), used to hold a planted foot that the
 //! root cannot hold (the second foot in double support).
 
-use glam::{Quat, Vec3};
+use glam::{DQuat, DVec3, Vec3};
 
 use super::pose::{ModelPose, Pose};
 use super::skeleton::Skeleton;
@@ -18,56 +18,52 @@ pub fn two_bone_ik(
     target: Vec3,
     fallback_normal: Vec3,
 ) {
+    // In f64: near a straight knee the law of cosines loses a few tenths of a millimetre in f32.
     let (h, k, a) = (
-        model.positions[root],
-        model.positions[mid],
-        model.positions[end],
+        model.positions[root].as_dvec3(),
+        model.positions[mid].as_dvec3(),
+        model.positions[end].as_dvec3(),
     );
     let (la, lb) = ((k - h).length(), (a - k).length());
-    let to_target = target - h;
+    let to_target = target.as_dvec3() - h;
     if la < 1e-6 || lb < 1e-6 || !to_target.is_finite() {
         return;
     }
-    let dir = to_target.normalize_or(Vec3::NEG_Y);
+    let dir = to_target.normalize_or(DVec3::NEG_Y);
     let d = to_target
         .length()
-        .clamp((la - lb).abs() + 1e-4, la + lb - 1e-4);
+        .clamp((la - lb).abs() + 1e-5, la + lb - 1e-5);
     // Bend towards where the knee is now, off the hip–target line.
     let off = (k - h) - dir * (k - h).dot(dir);
-    let perp = if off.length_squared() > 1e-10 {
+    let perp = if off.length_squared() > 1e-14 {
         off.normalize()
     } else {
-        fallback_normal.cross(dir).normalize_or(Vec3::Z)
+        fallback_normal.as_dvec3().cross(dir).normalize_or(DVec3::Z)
     };
     let cos_hip = ((la * la + d * d - lb * lb) / (2.0 * la * d)).clamp(-1.0, 1.0);
-    let sin_hip = (1.0 - cos_hip * cos_hip).sqrt();
+    let sin_hip = (1.0 - cos_hip * cos_hip).max(0.0).sqrt();
     let k_new = h + la * (dir * cos_hip + perp * sin_hip);
     let t_new = h + dir * d;
 
-    let r1 = Quat::from_rotation_arc((k - h) / la, (k_new - h) / la);
-    let shank = r1 * ((a - k) / lb);
-    let r2 = Quat::from_rotation_arc(shank.normalize(), (t_new - k_new) / lb);
-    let parent_rot = skeleton
-        .parent(root)
-        .map_or(Quat::IDENTITY, |p| model.rotations[p]);
-    let root_rot = (r1 * model.rotations[root]).normalize();
+    let r1 = DQuat::from_rotation_arc((k - h) / la, (k_new - h) / la);
+    let shank = (r1 * ((a - k) / lb)).normalize();
+    let r2 = DQuat::from_rotation_arc(shank, ((t_new - k_new) / lb).normalize());
+    let q = |j: usize| model.rotations[j].as_dquat();
+    let parent_rot = skeleton.parent(root).map_or(DQuat::IDENTITY, q);
+    let root_rot = (r1 * q(root)).normalize();
     // Joints between root and mid (none for a leg) and between mid and end keep their locals.
-    let mid_parent_old = skeleton
-        .parent(mid)
-        .map_or(Quat::IDENTITY, |p| model.rotations[p]);
+    let mid_parent_old = skeleton.parent(mid).map_or(DQuat::IDENTITY, q);
     let mid_parent_new = (r1 * mid_parent_old).normalize();
-    let mid_rot = (r2 * r1 * model.rotations[mid]).normalize();
-    pose.rotations[root] = (parent_rot.inverse() * root_rot).normalize();
-    pose.rotations[mid] = (mid_parent_new.inverse() * mid_rot).normalize();
-    let end_parent_old = skeleton
-        .parent(end)
-        .map_or(Quat::IDENTITY, |p| model.rotations[p]);
+    let mid_rot = (r2 * r1 * q(mid)).normalize();
+    pose.rotations[root] = (parent_rot.inverse() * root_rot).normalize().as_quat();
+    pose.rotations[mid] = (mid_parent_new.inverse() * mid_rot).normalize().as_quat();
+    let end_parent_old = skeleton.parent(end).map_or(DQuat::IDENTITY, q);
     let end_parent_new = if skeleton.parent(end) == Some(mid) {
         mid_rot
     } else {
         (r2 * r1 * end_parent_old).normalize()
     };
-    pose.rotations[end] = (end_parent_new.inverse() * model.rotations[end]).normalize();
+    pose.rotations[end] = (end_parent_new.inverse() * q(end)).normalize().as_quat();
 }
 
 #[cfg(test)]
@@ -75,6 +71,7 @@ mod tests {
     use super::*;
     use crate::motion::pose::forward_kinematics;
     use crate::motion::skeleton::{Channels, Joint};
+    use glam::Quat;
 
     fn leg() -> Skeleton {
         let j = |name: &str, parent: Option<usize>, offset: Vec3| Joint {

@@ -1,0 +1,202 @@
+//! The headless crowd: spawning from an age mix, steering to goals around each other, re-ageing in
+//! place, changing the count.
+
+use std::sync::OnceLock;
+use std::time::Duration;
+
+use agewalk::crowd::{AgeMix, CrowdAgent, CrowdConfig, CrowdPlugin};
+use agewalk::ecs::{AgeWalkClip, AgeWalkPlugin, BaseClip, WalkerPose};
+use agewalk::motion::Side;
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+
+fn shipped() -> &'static BaseClip {
+    static CLIP: OnceLock<BaseClip> = OnceLock::new();
+    CLIP.get_or_init(|| BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).unwrap())
+}
+
+fn app(config: CrowdConfig) -> App {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        TransformPlugin,
+        AssetPlugin::default(),
+        AgeWalkPlugin::default(),
+        CrowdPlugin,
+    ))
+    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+        1.0 / 60.0,
+    )))
+    .insert_resource(config);
+    let handle = app
+        .world_mut()
+        .resource_mut::<Assets<BaseClip>>()
+        .add(shipped().clone());
+    app.insert_resource(AgeWalkClip(handle));
+    app
+}
+
+fn agents(app: &mut App) -> Vec<(Entity, CrowdAgent, Vec3)> {
+    let mut q = app.world_mut().query::<(Entity, &CrowdAgent, &Transform)>();
+    let mut v: Vec<_> = q
+        .iter(app.world())
+        .map(|(e, a, t)| (e, a.clone(), t.translation))
+        .collect();
+    v.sort_by_key(|(_, a, _)| a.index);
+    v
+}
+
+#[test]
+fn the_mix_sets_the_ages() {
+    for (mix, lo, hi) in [
+        (AgeMix::YOUNG_CITY, 20.0, 45.0),
+        (AgeMix::RETIREMENT_VILLAGE, 65.0, 90.0),
+    ] {
+        let mut app = app(CrowdConfig {
+            agents: 200,
+            mix,
+            ..Default::default()
+        });
+        app.update();
+        app.update();
+        let a = agents(&mut app);
+        assert_eq!(a.len(), 200);
+        let mean = a.iter().map(|(_, x, _)| x.age).sum::<f32>() / a.len() as f32;
+        assert!((lo..hi).contains(&mean), "mean age {mean} for {mix:?}");
+    }
+}
+
+#[test]
+fn agents_walk_to_goals_around_each_other_with_feet_planted() {
+    let mut app = app(CrowdConfig {
+        agents: 80,
+        half_size: 10.0,
+        ..Default::default()
+    });
+    let mut close = 0usize;
+    let mut pairs = 0usize;
+    let mut goals_changed = 0usize;
+    let mut last_goals: Option<Vec<Vec2>> = None;
+    let cycle = shipped().cycle();
+    let mut worst: f32 = 0.0;
+    for f in 0..1200 {
+        app.update();
+        if f < 60 {
+            continue;
+        }
+        let a = agents(&mut app);
+        for i in 0..a.len() {
+            for j in i + 1..a.len() {
+                let d = Vec2::new(a[i].2.x - a[j].2.x, a[i].2.z - a[j].2.z).length();
+                pairs += 1;
+                close += usize::from(d < 0.4);
+            }
+        }
+        let goals: Vec<Vec2> = a.iter().map(|(_, x, _)| x.goal).collect();
+        if let Some(l) = &last_goals {
+            goals_changed += l.iter().zip(&goals).filter(|(x, y)| x != y).count();
+        }
+        last_goals = Some(goals);
+        let mut q = app.world_mut().query::<&WalkerPose>();
+        for pose in q.iter(app.world()) {
+            for (i, side) in Side::BOTH.into_iter().enumerate() {
+                if let Some((s, anchor)) = pose.planted[i] {
+                    let p = cycle.support_point(&pose.world, side, s);
+                    worst = worst.max(Vec2::new(p.x - anchor.x, p.z - anchor.z).length());
+                }
+            }
+        }
+    }
+    let share = close as f32 / pairs as f32;
+    println!(
+        "pairs closer than 0.4 m: {:.4} %, goals reached: {goals_changed}, worst planted drift {:.3} mm",
+        100.0 * share,
+        worst * 1000.0
+    );
+    assert!(
+        goals_changed >= 40,
+        "agents reach their goals: {goals_changed} new goals in 20 s"
+    );
+    assert!(
+        share < 0.0005,
+        "agents avoid each other: {:.3} % of pairs closer than 0.4 m",
+        100.0 * share
+    );
+    assert!(
+        worst <= 0.0005,
+        "steering keeps planted feet fixed: {:.3} mm",
+        worst * 1000.0
+    );
+}
+
+#[test]
+fn re_ageing_keeps_the_agents_and_changing_the_count_adds_or_removes() {
+    let mut app = app(CrowdConfig {
+        agents: 50,
+        ..Default::default()
+    });
+    for _ in 0..60 {
+        app.update();
+    }
+    let before = agents(&mut app);
+    app.world_mut().resource_mut::<CrowdConfig>().mix = AgeMix::RETIREMENT_VILLAGE;
+    let mut trail: Vec<Vec<Vec3>> = Vec::new();
+    for _ in 0..90 {
+        app.update();
+        trail.push(agents(&mut app).iter().map(|(_, _, p)| *p).collect());
+    }
+    let after = agents(&mut app);
+    assert_eq!(
+        before.iter().map(|(e, ..)| *e).collect::<Vec<_>>(),
+        after.iter().map(|(e, ..)| *e).collect::<Vec<_>>(),
+        "no respawn"
+    );
+    let mean = |v: &[(Entity, CrowdAgent, Vec3)]| {
+        v.iter().map(|(_, a, _)| a.age).sum::<f32>() / v.len() as f32
+    };
+    assert!(
+        mean(&after) > mean(&before) + 10.0,
+        "{} -> {}",
+        mean(&before),
+        mean(&after)
+    );
+    for k in 0..after.len() {
+        let worst = trail
+            .windows(3)
+            .map(|w| ((w[2][k] - w[1][k]) - (w[1][k] - w[0][k])).length())
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst <= 0.02,
+            "agent {k} jumped {:.1} mm while re-ageing",
+            worst * 1000.0
+        );
+    }
+    app.world_mut().resource_mut::<CrowdConfig>().agents = 20;
+    app.update();
+    app.update();
+    assert_eq!(agents(&mut app).len(), 20);
+    app.world_mut().resource_mut::<CrowdConfig>().agents = 70;
+    app.update();
+    app.update();
+    assert_eq!(agents(&mut app).len(), 70);
+}
+
+#[test]
+fn same_seed_same_crowd() {
+    let run = |seed| {
+        let mut app = app(CrowdConfig {
+            agents: 40,
+            seed,
+            ..Default::default()
+        });
+        for _ in 0..300 {
+            app.update();
+        }
+        agents(&mut app)
+            .iter()
+            .map(|(_, _, p)| p.to_array().map(f32::to_bits))
+            .collect::<Vec<_>>()
+    };
+    assert!(run(5) == run(5));
+    assert!(run(5) != run(6));
+}

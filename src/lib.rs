@@ -7,6 +7,10 @@ pub mod ecs;
 pub mod gait;
 pub mod locomotion;
 pub mod motion;
+#[cfg(feature = "demo")]
+pub mod overlay;
+#[cfg(feature = "demo")]
+pub mod render;
 
 /// The types most users need.
 pub mod prelude {

@@ -113,6 +113,8 @@ pub struct Walker {
     pub(crate) lock: Option<FootLock>,
     pub(crate) step: f32,
     pub(crate) started: bool,
+    pub(crate) last_pelvis: Option<Vec3>,
+    pub(crate) speed: f32,
 }
 
 impl Default for Walker {
@@ -131,6 +133,8 @@ impl Default for Walker {
             lock: None,
             step: 0.0,
             started: false,
+            last_pelvis: None,
+            speed: 0.0,
         }
     }
 }
@@ -149,6 +153,12 @@ impl Walker {
     /// The time step the systems took this frame (s).
     pub fn step(&self) -> f32 {
         self.step
+    }
+
+    /// The measured walking speed over the ground (m/s): the pelvis's horizontal travel, smoothed
+    /// over about two seconds.
+    pub fn speed(&self) -> f32 {
+        self.speed
     }
 
     /// The foot lock's state (after the first frame).

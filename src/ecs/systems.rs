@@ -288,28 +288,44 @@ pub fn stance_lock(
 pub fn write_transforms(
     clip: Option<Res<AgeWalkClip>>,
     clips: Res<Assets<BaseClip>>,
-    mut agents: Query<(&Walker, &mut WalkerPose, &mut Transform)>,
+    mut agents: Query<(&mut Walker, &mut WalkerPose, &mut Transform)>,
 ) {
     let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
         return;
     };
     let pelvis = base.cycle().joints().pelvis;
-    agents.par_iter_mut().for_each(|(w, mut p, mut transform)| {
-        let Some(lock) = &w.lock else { return };
-        let p = &mut *p;
-        let n = p.model.positions.len();
-        p.world.positions.resize(n, Vec3::ZERO);
-        p.world.rotations.resize(n, Quat::IDENTITY);
-        let heading = lock.heading();
-        for j in 0..n {
-            p.world.positions[j] = lock.to_world(p.model.positions[j]);
-            p.world.rotations[j] = heading * p.model.rotations[j];
-        }
-        let t = Transform::from_translation(p.world.positions[pelvis]).with_rotation(heading);
-        if *transform != t {
-            *transform = t;
-        }
-    });
+    agents
+        .par_iter_mut()
+        .for_each(|(mut w, mut p, mut transform)| {
+            let w = &mut *w;
+            let Some(lock) = &w.lock else { return };
+            let p = &mut *p;
+            let n = p.model.positions.len();
+            p.world.positions.resize(n, Vec3::ZERO);
+            p.world.rotations.resize(n, Quat::IDENTITY);
+            let heading = lock.heading();
+            for j in 0..n {
+                p.world.positions[j] = lock.to_world(p.model.positions[j]);
+                p.world.rotations[j] = heading * p.model.rotations[j];
+            }
+            let here = p.world.positions[pelvis];
+            if let Some(last) = w.last_pelvis
+                && w.step > 0.0
+            {
+                let v = Vec2::new(here.x - last.x, here.z - last.z).length() / w.step;
+                let k = (w.step / 2.0).min(1.0);
+                w.speed = if w.speed == 0.0 {
+                    v
+                } else {
+                    w.speed + (v - w.speed) * k
+                };
+            }
+            w.last_pelvis = Some(here);
+            let t = Transform::from_translation(here).with_rotation(heading);
+            if *transform != t {
+                *transform = t;
+            }
+        });
 }
 
 /// Posture types in the order a crowd's mix lists them (for UIs and tests).

@@ -1,0 +1,292 @@
+//! The crowd demo: hundreds of people of mixed ages walk across a plaza, each walking like their
+//! age (posture, stride, arm swing) with feet that stay planted, coloured by decade (teal 20s →
+//! magenta 90s). The overlay edits the age mix live.
+//!
+//! ```sh
+//! cargo run --release --features demo --example crowd -- [--agents N] [--seed S] [--clip FILE.bvh]
+//!     [--screenshot OUT.png --frames K] [--no-overlay]
+//! ```
+//!
+//! Camera: the free camera (WASD/arrows to move, hold the left mouse button and drag to look,
+//! scroll to change speed); F follows the agent nearest the plaza's centre, F again lets go.
+
+use std::path::PathBuf;
+
+use agewalk::crowd::{CrowdConfig, CrowdPlugin};
+use agewalk::ecs::{AgeWalkClip, AgeWalkPlugin, BaseClip};
+use agewalk::overlay::{OverlayPlugin, OverlayState};
+use agewalk::render::MannequinPlugin;
+use bevy::asset::RenderAssetUsages;
+use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
+use bevy::diagnostic::FrameCount;
+use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
+use bevy::light::CascadeShadowConfigBuilder;
+use bevy::prelude::*;
+use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured, save_to_disk};
+use bevy::winit::WinitSettings;
+use clap::Parser;
+
+#[derive(Parser, Debug, Clone, Resource)]
+#[command(about = "A plaza of mixed-age walkers")]
+struct Args {
+    /// Number of agents.
+    #[arg(long, default_value_t = 400)]
+    agents: usize,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// A walk BVH to use instead of the shipped CMU clip (a bad file is shown on screen and the
+    /// shipped clip is used).
+    #[arg(long)]
+    clip: Option<PathBuf>,
+    /// Save a screenshot to this PNG after `--frames` frames, then exit.
+    #[arg(long)]
+    screenshot: Option<PathBuf>,
+    /// Frames to render before the screenshot.
+    #[arg(long, default_value_t = 240)]
+    frames: u32,
+    /// No overlay panel.
+    #[arg(long)]
+    no_overlay: bool,
+}
+
+fn main() -> AppExit {
+    let args = Args::parse();
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title: "agewalk crowd".into(),
+            resolution: (1280, 720).into(),
+            ..default()
+        }),
+        ..default()
+    }))
+    .insert_resource(WinitSettings::continuous())
+    .insert_resource(ClearColor(Color::srgb(0.62, 0.75, 0.88)))
+    .add_plugins((
+        AgeWalkPlugin::default(),
+        CrowdPlugin,
+        MannequinPlugin,
+        FreeCameraPlugin,
+    ))
+    .insert_resource(CrowdConfig {
+        agents: args.agents,
+        seed: args.seed,
+        ..default()
+    })
+    .insert_resource(args.clone())
+    .add_systems(Startup, (load_clip, scene))
+    .add_systems(Update, (follow_toggle, follow, screenshot));
+    if !args.no_overlay {
+        app.add_plugins(OverlayPlugin);
+    }
+    app.run()
+}
+
+/// The shared clip: `--clip` read now (so a bad file can be shown), else the shipped walk.
+fn load_clip(mut commands: Commands, args: Res<Args>, mut clips: ResMut<Assets<BaseClip>>) {
+    let mut message = None;
+    let clip = match &args.clip {
+        Some(path) => match BaseClip::from_file(path) {
+            Ok(c) => c,
+            Err(e) => {
+                error!("{e}; using the shipped clip");
+                message = Some(format!("{e}\nusing the shipped clip instead"));
+                shipped()
+            }
+        },
+        None => shipped(),
+    };
+    commands.insert_resource(AgeWalkClip(clips.add(clip)));
+    if message.is_some() {
+        commands.insert_resource(OverlayState {
+            pending: CrowdConfig {
+                agents: args.agents,
+                seed: args.seed,
+                ..default()
+            },
+            visible: !args.no_overlay,
+            message,
+        });
+    }
+}
+
+fn shipped() -> BaseClip {
+    BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).expect("the shipped clip loads")
+}
+
+/// A checker texture so motion over the ground reads.
+fn checker() -> Image {
+    let n = 64u32;
+    let mut data = Vec::with_capacity((n * n * 4) as usize);
+    for y in 0..n {
+        for x in 0..n {
+            let light = ((x / 8) + (y / 8)) % 2 == 0;
+            let v = if light { 200 } else { 170 };
+            data.extend_from_slice(&[v, v, (v as f32 * 0.95) as u8, 255]);
+        }
+    }
+    let mut image = Image::new(
+        Extent3d {
+            width: n,
+            height: n,
+            depth_or_array_layers: 1,
+        },
+        TextureDimension::D2,
+        data,
+        TextureFormat::Rgba8UnormSrgb,
+        RenderAssetUsages::RENDER_WORLD,
+    );
+    image.sampler = ImageSampler::Descriptor(ImageSamplerDescriptor {
+        address_mode_u: ImageAddressMode::Repeat,
+        address_mode_v: ImageAddressMode::Repeat,
+        ..ImageSamplerDescriptor::nearest()
+    });
+    image
+}
+
+fn scene(
+    mut commands: Commands,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+    mut images: ResMut<Assets<Image>>,
+    config: Res<CrowdConfig>,
+) {
+    let size = config.half_size * 2.0 + 10.0;
+    let tiles = size / 2.0; // one checker square = 2 m / 8 … one texture repeat per 2 m
+    let mut plane = Plane3d::default().mesh().size(size, size).build();
+    if let Some(bevy::mesh::VertexAttributeValues::Float32x2(uvs)) =
+        plane.attribute_mut(Mesh::ATTRIBUTE_UV_0)
+    {
+        for uv in uvs.iter_mut() {
+            uv[0] *= tiles;
+            uv[1] *= tiles;
+        }
+    }
+    commands.spawn((
+        Mesh3d(meshes.add(plane)),
+        MeshMaterial3d(materials.add(StandardMaterial {
+            base_color_texture: Some(images.add(checker())),
+            perceptual_roughness: 0.95,
+            ..default()
+        })),
+    ));
+    // Benches at the plaza's edges.
+    let bench = meshes.add(Cuboid::new(3.0, 0.45, 0.6));
+    let wood = materials.add(StandardMaterial {
+        base_color: Color::srgb(0.45, 0.3, 0.18),
+        ..default()
+    });
+    let h = config.half_size + 2.0;
+    for (x, z, r) in [
+        (0.0, h, 0.0),
+        (0.0, -h, 0.0),
+        (h, 0.0, std::f32::consts::FRAC_PI_2),
+        (-h, 0.0, std::f32::consts::FRAC_PI_2),
+        (8.0, h, 0.0),
+        (-8.0, -h, 0.0),
+    ] {
+        commands.spawn((
+            Mesh3d(bench.clone()),
+            MeshMaterial3d(wood.clone()),
+            Transform::from_xyz(x, 0.225, z).with_rotation(Quat::from_rotation_y(r)),
+        ));
+    }
+    commands.spawn((
+        DirectionalLight {
+            illuminance: 9000.0,
+            shadow_maps_enabled: true,
+            ..default()
+        },
+        Transform::from_xyz(12.0, 25.0, 8.0).looking_at(Vec3::ZERO, Vec3::Y),
+        CascadeShadowConfigBuilder {
+            maximum_distance: 80.0,
+            first_cascade_far_bound: 15.0,
+            ..default()
+        }
+        .build(),
+    ));
+    commands.insert_resource(GlobalAmbientLight {
+        color: Color::WHITE,
+        brightness: 300.0,
+        ..default()
+    });
+    commands.spawn((
+        Camera3d::default(),
+        Transform::from_xyz(0.0, 16.0, 30.0).looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::Y),
+        FreeCamera {
+            walk_speed: 8.0,
+            run_speed: 25.0,
+            ..default()
+        },
+        FollowCam::default(),
+    ));
+}
+
+/// Following one agent with the camera.
+#[derive(Component, Default)]
+struct FollowCam {
+    target: Option<Entity>,
+}
+
+fn follow_toggle(
+    keys: Res<ButtonInput<KeyCode>>,
+    mut cams: Query<&mut FollowCam>,
+    agents: Query<(Entity, &Transform), With<agewalk::crowd::CrowdAgent>>,
+) {
+    if !keys.just_pressed(KeyCode::KeyF) {
+        return;
+    }
+    for mut f in &mut cams {
+        f.target = match f.target {
+            Some(_) => None,
+            None => agents
+                .iter()
+                .min_by(|a, b| {
+                    a.1.translation
+                        .length()
+                        .total_cmp(&b.1.translation.length())
+                })
+                .map(|(e, _)| e),
+        };
+    }
+}
+
+fn follow(
+    mut cams: Query<(&FollowCam, &mut Transform)>,
+    agents: Query<&Transform, Without<FollowCam>>,
+) {
+    for (f, mut cam) in &mut cams {
+        let Some(t) = f.target.and_then(|e| agents.get(e).ok()) else {
+            continue;
+        };
+        let behind = t.rotation * Vec3::new(0.0, 0.0, -4.0);
+        let eye = t.translation + behind + Vec3::Y * 1.2;
+        cam.translation = cam.translation.lerp(eye, 0.1);
+        cam.look_at(t.translation, Vec3::Y);
+    }
+}
+
+fn screenshot(
+    mut commands: Commands,
+    args: Res<Args>,
+    frame: Res<FrameCount>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let Some(path) = &args.screenshot else { return };
+    if frame.0 == args.frames {
+        commands
+            .spawn(Screenshot::primary_window())
+            .observe(save_to_disk(path.clone()))
+            .observe(
+                |_: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
+                    exit.write(AppExit::Success);
+                },
+            );
+    }
+    if frame.0 > args.frames + 300 {
+        error!("the screenshot never arrived");
+        exit.write(AppExit::error());
+    }
+}

@@ -1,0 +1,173 @@
+//! The on-screen overlay (`bevy_egui`): the crowd's age mix by decade with presets, the sex ratio,
+//! the agent count, the stance-lock switch, pause and time scale, live stats (fps, frame time,
+//! agents, mean speed per decade against the norm) and the clip's load error, if any.
+//!
+//! Edits are staged and take effect with "apply" (re-ageing the crowd in place, no respawn); the
+//! lock switch, pause and time scale act at once.
+
+use bevy::diagnostic::{DiagnosticsStore, FrameTimeDiagnosticsPlugin};
+use bevy::prelude::*;
+use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
+
+use crate::age::model::speed_ratio;
+use crate::crowd::{AgeMix, CrowdAgent, CrowdConfig, DECADES};
+use crate::ecs::{AgeWalkSettings, ClipLoadStatus};
+use crate::render::DECADE_COLOURS;
+
+/// The overlay's staged edits.
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct OverlayState {
+    /// The configuration being edited (applied with the button).
+    pub pending: CrowdConfig,
+    /// Show the panel.
+    pub visible: bool,
+    /// An error to show (for example a clip that could not be read).
+    pub message: Option<String>,
+}
+
+/// Adds egui and the overlay panel.
+#[derive(Clone, Debug, Default)]
+pub struct OverlayPlugin;
+
+impl Plugin for OverlayPlugin {
+    fn build(&self, app: &mut App) {
+        if !app.is_plugin_added::<EguiPlugin>() {
+            app.add_plugins(EguiPlugin::default());
+        }
+        if !app.is_plugin_added::<FrameTimeDiagnosticsPlugin>() {
+            app.add_plugins(FrameTimeDiagnosticsPlugin::default());
+        }
+        app.add_systems(Startup, init_state)
+            .add_systems(EguiPrimaryContextPass, panel);
+    }
+}
+
+fn init_state(mut commands: Commands, config: Res<CrowdConfig>, state: Option<Res<OverlayState>>) {
+    if state.is_none() {
+        commands.insert_resource(OverlayState {
+            pending: config.clone(),
+            visible: true,
+            message: None,
+        });
+    }
+}
+
+#[allow(
+    clippy::too_many_arguments,
+    reason = "one panel over the whole app state"
+)]
+fn panel(
+    mut contexts: EguiContexts,
+    mut state: ResMut<OverlayState>,
+    mut config: ResMut<CrowdConfig>,
+    mut settings: ResMut<AgeWalkSettings>,
+    mut time: ResMut<Time<Virtual>>,
+    status: Res<ClipLoadStatus>,
+    diagnostics: Res<DiagnosticsStore>,
+    agents: Query<(&CrowdAgent, &crate::ecs::Walker, &crate::ecs::WalkerPose)>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    if let Some(err) = state.message.clone().or_else(|| status.error.clone()) {
+        egui::Window::new("clip error")
+            .anchor(egui::Align2::CENTER_TOP, [0.0, 10.0])
+            .show(ctx, |ui| {
+                ui.colored_label(egui::Color32::from_rgb(230, 60, 60), err);
+            });
+    }
+    if !state.visible {
+        return Ok(());
+    }
+    egui::Window::new("agewalk crowd")
+        .default_pos([10.0, 10.0])
+        .show(ctx, |ui| {
+            let fps = diagnostics
+                .get(&FrameTimeDiagnosticsPlugin::FPS)
+                .and_then(|d| d.smoothed())
+                .unwrap_or(0.0);
+            let ms = diagnostics
+                .get(&FrameTimeDiagnosticsPlugin::FRAME_TIME)
+                .and_then(|d| d.smoothed())
+                .unwrap_or(0.0);
+            ui.label(format!(
+                "{fps:.0} fps, {ms:.1} ms per frame, {} agents",
+                agents.iter().count()
+            ));
+            ui.separator();
+            ui.label("age mix (share per decade)");
+            ui.horizontal(|ui| {
+                for (name, mix) in AgeMix::PRESETS {
+                    if ui.button(name).clicked() {
+                        state.pending.mix = mix;
+                    }
+                }
+            });
+            for (k, decade) in DECADES.iter().enumerate() {
+                let c = DECADE_COLOURS[k];
+                ui.horizontal(|ui| {
+                    ui.colored_label(
+                        egui::Color32::from_rgb(c[0], c[1], c[2]),
+                        format!("{decade}s"),
+                    );
+                    ui.add(
+                        egui::Slider::new(&mut state.pending.mix.weights[k], 0.0..=1.0)
+                            .show_value(false),
+                    );
+                });
+            }
+            ui.add(
+                egui::Slider::new(&mut state.pending.female_share, 0.0..=1.0)
+                    .text("share of women"),
+            );
+            ui.add(egui::Slider::new(&mut state.pending.agents, 1..=3000).text("agents"));
+            ui.horizontal(|ui| {
+                if ui.button("apply").clicked() {
+                    *config = state.pending.clone();
+                }
+                ui.label(format!("mean age {:.0}", state.pending.mix.mean_age()));
+            });
+            ui.separator();
+            ui.checkbox(
+                &mut settings.lock,
+                "stance-foot lock (off: root motion, feet skate)",
+            );
+            let mut paused = time.is_paused();
+            if ui.checkbox(&mut paused, "pause").changed() {
+                if paused { time.pause() } else { time.unpause() }
+            }
+            let mut speed = time.relative_speed();
+            if ui
+                .add(egui::Slider::new(&mut speed, 0.1..=3.0).text("time scale"))
+                .changed()
+            {
+                time.set_relative_speed(speed);
+            }
+            ui.separator();
+            ui.label("walking speed by decade, measured over the ground, against the norm");
+            let mut sums = [(0.0f32, 0usize); 8];
+            for (a, w, _) in &agents {
+                let k = crate::render::decade_index(a.age);
+                sums[k].0 += w.speed();
+                sums[k].1 += 1;
+            }
+            let base = sums[0].1.max(1) as f32;
+            let young = if sums[0].1 > 0 { sums[0].0 / base } else { 1.0 };
+            egui::Grid::new("speeds").show(ui, |ui| {
+                for (k, decade) in DECADES.iter().enumerate() {
+                    let (s, n) = sums[k];
+                    if n == 0 {
+                        continue;
+                    }
+                    ui.label(format!("{decade}s"));
+                    ui.label(format!("{n} agents"));
+                    ui.label(format!("{:.2} m/s", s / n as f32));
+                    ui.label(format!("ratio {:.2}", s / n as f32 / young));
+                    ui.label(format!(
+                        "norm {:.2}",
+                        speed_ratio(*decade as f32 + 5.0, None)
+                    ));
+                    ui.end_row();
+                }
+            });
+        });
+    Ok(())
+}

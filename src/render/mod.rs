@@ -1,0 +1,307 @@
+//! The look of an agent: a mannequin of boxes (one per bone, a sphere for the head) built from
+//! the shared skeleton, driven by the agent's world joints. All agents share two meshes and one
+//! material per age decade, so Bevy's automatic batching draws a crowd in a handful of calls.
+//!
+//! [`MannequinPlugin`] attaches a mannequin to every agent with a [`crate::crowd::CrowdAgent`]
+//! (bone entities are children of the agent), colours it by decade (teal for the 20s through
+//! yellow to magenta for the 90s, [`DECADE_COLOURS`]) and poses it after
+//! [`AgeWalkSystems::WriteTransforms`].
+
+use bevy::prelude::*;
+
+use crate::crowd::{CrowdAgent, CrowdSystems};
+use crate::ecs::{AgeWalkClip, AgeWalkSystems, BaseClip, WalkerPose};
+use crate::motion::roles::{JointMap, Side};
+use crate::motion::skeleton::Skeleton;
+
+/// sRGB colours of the decades 20s–90s.
+pub const DECADE_COLOURS: [[u8; 3]; 8] = [
+    [31, 158, 137],
+    [53, 183, 121],
+    [110, 206, 88],
+    [181, 222, 43],
+    [253, 231, 37],
+    [252, 166, 54],
+    [225, 100, 98],
+    [177, 42, 144],
+];
+
+/// The decade bucket (0 = 20s … 7 = 90s) of an age.
+pub fn decade_index(age: f32) -> usize {
+    (((age.max(20.0) - 20.0) / 10.0) as usize).min(7)
+}
+
+/// Where a bone ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum End {
+    Joint(usize),
+    /// Along the joint's end site (or, without one, a fixed length along its bone).
+    Tip(usize, f32),
+}
+
+/// One box of the mannequin: from a joint to an end, with a cross-section (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Bone {
+    from: usize,
+    to: End,
+    width: f32,
+    depth: f32,
+    head: bool,
+}
+
+/// The bones of the mannequin for a skeleton with these roles.
+fn bones(skel: &Skeleton, j: &JointMap) -> Vec<Bone> {
+    let b = |from, to, width, depth| Bone {
+        from,
+        to,
+        width,
+        depth,
+        head: false,
+    };
+    let mut v = Vec::new();
+    let chain: Vec<usize> = std::iter::once(j.pelvis)
+        .chain(j.spine.iter().copied())
+        .chain([j.neck[0]])
+        .collect();
+    for w in chain.windows(2) {
+        if skel.joint(w[1]).offset.length() > 0.02 {
+            v.push(b(w[0], End::Joint(w[1]), 0.30, 0.18));
+        }
+    }
+    v.push(b(j.neck[0], End::Joint(j.head), 0.08, 0.08));
+    v.push(Bone {
+        from: j.head,
+        to: End::Tip(j.head, 0.2),
+        width: 0.2,
+        depth: 0.2,
+        head: true,
+    });
+    for side in Side::BOTH {
+        let s = j.side(side);
+        v.push(b(j.pelvis, End::Joint(s.hip), 0.14, 0.16));
+        v.push(b(s.hip, End::Joint(s.knee), 0.13, 0.13));
+        v.push(b(s.knee, End::Joint(s.ankle), 0.10, 0.10));
+        match s.toe {
+            Some(t) => {
+                v.push(b(s.ankle, End::Joint(t), 0.09, 0.06));
+                v.push(b(t, End::Tip(t, 0.05), 0.08, 0.04));
+            }
+            None => v.push(b(s.ankle, End::Tip(s.ankle, 0.15), 0.09, 0.06)),
+        }
+        let shoulder = s.clavicle.unwrap_or(s.upper_arm);
+        v.push(b(
+            *j.spine.last().unwrap_or(&j.pelvis),
+            End::Joint(shoulder),
+            0.08,
+            0.08,
+        ));
+        if let Some(c) = s.clavicle {
+            v.push(b(c, End::Joint(s.upper_arm), 0.09, 0.09));
+        }
+        v.push(b(s.upper_arm, End::Joint(s.forearm), 0.085, 0.085));
+        v.push(b(s.forearm, End::Joint(s.hand), 0.07, 0.07));
+        v.push(b(s.hand, End::Tip(s.hand, 0.09), 0.07, 0.03));
+    }
+    v
+}
+
+/// Shared meshes and materials, and the bone list of the clip's skeleton.
+#[derive(Resource, Debug)]
+pub struct MannequinAssets {
+    cube: Handle<Mesh>,
+    sphere: Handle<Mesh>,
+    /// One material per decade.
+    pub palette: Vec<Handle<StandardMaterial>>,
+    bones: Vec<Bone>,
+    clip: Option<AssetId<BaseClip>>,
+}
+
+/// An agent's mannequin: its bone entities, in bone order, and its decade.
+#[derive(Component, Debug)]
+pub struct Mannequin {
+    bones: Vec<Entity>,
+    decade: usize,
+}
+
+/// A bone entity of a mannequin.
+#[derive(Component, Debug)]
+pub struct MannequinBone;
+
+/// Builds, colours and poses the mannequins.
+#[derive(Clone, Debug, Default)]
+pub struct MannequinPlugin;
+
+impl Plugin for MannequinPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(Startup, setup_assets).add_systems(
+            Update,
+            (
+                (prepare_bones, attach_mannequins, recolour)
+                    .chain()
+                    .after(CrowdSystems::Populate)
+                    .before(AgeWalkSystems::Resolve),
+                pose_mannequins.after(AgeWalkSystems::WriteTransforms),
+            ),
+        );
+    }
+}
+
+fn setup_assets(
+    mut commands: Commands,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    let palette = DECADE_COLOURS
+        .iter()
+        .map(|c| {
+            materials.add(StandardMaterial {
+                base_color: Color::srgb_u8(c[0], c[1], c[2]),
+                perceptual_roughness: 0.7,
+                ..default()
+            })
+        })
+        .collect();
+    commands.insert_resource(MannequinAssets {
+        cube: meshes.add(Cuboid::new(1.0, 1.0, 1.0)),
+        sphere: meshes.add(Sphere::new(0.5).mesh().uv(16, 12)),
+        palette,
+        bones: Vec::new(),
+        clip: None,
+    });
+}
+
+fn prepare_bones(
+    clip: Option<Res<AgeWalkClip>>,
+    clips: Res<Assets<BaseClip>>,
+    mut assets: ResMut<MannequinAssets>,
+) {
+    let Some(clip) = clip else { return };
+    if assets.clip == Some(clip.0.id()) {
+        return;
+    }
+    if let Some(base) = clips.get(&clip.0) {
+        let cycle = base.cycle();
+        assets.bones = bones(cycle.skeleton(), cycle.joints());
+        assets.clip = Some(clip.0.id());
+    }
+}
+
+fn attach_mannequins(
+    mut commands: Commands,
+    assets: Res<MannequinAssets>,
+    agents: Query<(Entity, &CrowdAgent), Without<Mannequin>>,
+) {
+    if assets.bones.is_empty() {
+        return;
+    }
+    for (e, agent) in &agents {
+        let decade = decade_index(agent.age);
+        let bones: Vec<Entity> = assets
+            .bones
+            .iter()
+            .map(|b| {
+                let mesh = if b.head {
+                    assets.sphere.clone()
+                } else {
+                    assets.cube.clone()
+                };
+                commands
+                    .spawn((
+                        MannequinBone,
+                        Mesh3d(mesh),
+                        MeshMaterial3d(assets.palette[decade].clone()),
+                        Transform::default(),
+                        ChildOf(e),
+                    ))
+                    .id()
+            })
+            .collect();
+        commands
+            .entity(e)
+            .insert((Mannequin { bones, decade }, Visibility::default()));
+    }
+}
+
+fn recolour(
+    assets: Res<MannequinAssets>,
+    mut agents: Query<(&CrowdAgent, &mut Mannequin), Changed<CrowdAgent>>,
+    mut materials: Query<&mut MeshMaterial3d<StandardMaterial>, With<MannequinBone>>,
+) {
+    for (agent, mut m) in &mut agents {
+        let decade = decade_index(agent.age);
+        if decade == m.decade {
+            continue;
+        }
+        m.decade = decade;
+        for &b in &m.bones {
+            if let Ok(mut mat) = materials.get_mut(b) {
+                mat.0 = assets.palette[decade].clone();
+            }
+        }
+    }
+}
+
+fn pose_mannequins(
+    assets: Res<MannequinAssets>,
+    clip: Option<Res<AgeWalkClip>>,
+    clips: Res<Assets<BaseClip>>,
+    agents: Query<(&WalkerPose, &Transform, &Mannequin)>,
+    mut bone_transforms: Query<&mut Transform, (With<MannequinBone>, Without<Mannequin>)>,
+) {
+    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+        return;
+    };
+    let skel = base.cycle().skeleton();
+    for (pose, agent_t, m) in &agents {
+        let w = &pose.world;
+        if w.positions.len() != skel.len() {
+            continue;
+        }
+        let to_local = agent_t.compute_affine().inverse();
+        let right = agent_t.rotation * Vec3::X;
+        for (spec, &e) in assets.bones.iter().zip(&m.bones) {
+            let a = w.positions[spec.from];
+            let b = match spec.to {
+                End::Joint(j) => w.positions[j],
+                End::Tip(j, len) => match skel.joint(j).end_site {
+                    Some(tip) => w.positions[j] + w.rotations[j] * tip,
+                    None => {
+                        let dir = skel.parent(j).map_or(Vec3::Y, |p| {
+                            (w.positions[j] - w.positions[p]).normalize_or(Vec3::Y)
+                        });
+                        w.positions[j] + dir * len
+                    }
+                },
+            };
+            let axis = b - a;
+            let len = axis.length();
+            let Ok(mut t) = bone_transforms.get_mut(e) else {
+                continue;
+            };
+            if !len.is_finite() || len < 1e-4 {
+                t.scale = Vec3::splat(1e-4);
+                continue;
+            }
+            let y = axis / len;
+            let x = (right - y * right.dot(y)).normalize_or(y.any_orthonormal_vector());
+            let world = Transform {
+                translation: (a + b) * 0.5,
+                rotation: Quat::from_mat3(&Mat3::from_cols(x, y, x.cross(y))),
+                scale: if spec.head {
+                    Vec3::splat(spec.width)
+                } else {
+                    Vec3::new(spec.width, len, spec.depth)
+                },
+            };
+            let local = Transform::from_matrix(Mat4::from(to_local) * world.to_matrix());
+            *t = if spec.head {
+                Transform {
+                    scale: Vec3::splat(spec.width),
+                    ..local
+                }
+            } else {
+                local
+            };
+        }
+    }
+}

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 
 use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkClip, AgeWalkPlugin, BaseClip};
-use agewalk::overlay::{OverlayPlugin, OverlayState};
+use agewalk::overlay::{OverlayMessage, OverlayPlugin};
 use agewalk::render::MannequinPlugin;
 use bevy::asset::RenderAssetUsages;
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
@@ -99,16 +99,8 @@ fn load_clip(mut commands: Commands, args: Res<Args>, mut clips: ResMut<Assets<B
         None => shipped(),
     };
     commands.insert_resource(AgeWalkClip(clips.add(clip)));
-    if message.is_some() {
-        commands.insert_resource(OverlayState {
-            pending: CrowdConfig {
-                agents: args.agents,
-                seed: args.seed,
-                ..default()
-            },
-            visible: !args.no_overlay,
-            message,
-        });
+    if let Some(m) = message {
+        commands.insert_resource(OverlayMessage(m));
     }
 }
 

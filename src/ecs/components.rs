@@ -44,6 +44,8 @@ pub struct AgeWalk {
     /// The stance-foot lock for this agent (also needs the global
     /// [`super::AgeWalkSettings::lock`]); off plays the clip's root motion instead.
     pub lock: bool,
+    /// Walk on the spot, as on a treadmill (no travel, no lock): for line-ups that compare walks.
+    pub in_place: bool,
 }
 
 impl Default for AgeWalk {
@@ -69,6 +71,7 @@ impl AgeWalk {
             age: Some(spec),
             params: AgeParams::default(),
             lock: true,
+            in_place: false,
         }
     }
 
@@ -78,7 +81,14 @@ impl AgeWalk {
             age: None,
             params,
             lock: true,
+            in_place: false,
         }
+    }
+
+    /// The same, walking on the spot (see [`AgeWalk::in_place`]).
+    pub fn on_the_spot(mut self) -> AgeWalk {
+        self.in_place = true;
+        self
     }
 
     /// The same, with the stance lock on or off.

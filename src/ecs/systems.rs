@@ -271,7 +271,15 @@ pub fn stance_lock(
                     / cycle.duration(),
                 height_bias: ground - cycle.ground_y(),
             };
-            if walk.lock && settings.lock {
+            if walk.in_place {
+                let still = LockInput {
+                    travel_velocity: Vec3::ZERO,
+                    ..input
+                };
+                lock.root_motion(&still, &p.model);
+                p.planted = [None, None];
+                p.pivot = None;
+            } else if walk.lock && settings.lock {
                 lock.apply(&input, &mut p.pose, &mut p.model);
                 p.planted = [lock.held(Side::Left), lock.held(Side::Right)];
                 p.pivot = lock.anchor().map(|(s, _)| s);

@@ -21,9 +21,11 @@ pub struct OverlayState {
     pub pending: CrowdConfig,
     /// Show the panel.
     pub visible: bool,
-    /// An error to show (for example a clip that could not be read).
-    pub message: Option<String>,
 }
+
+/// A message to show at the top of the screen (for example: the clip given could not be read).
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct OverlayMessage(pub String);
 
 /// Adds egui and the overlay panel.
 #[derive(Clone, Debug, Default)]
@@ -47,7 +49,6 @@ fn init_state(mut commands: Commands, config: Res<CrowdConfig>, state: Option<Re
         commands.insert_resource(OverlayState {
             pending: config.clone(),
             visible: true,
-            message: None,
         });
     }
 }
@@ -63,11 +64,15 @@ fn panel(
     mut settings: ResMut<AgeWalkSettings>,
     mut time: ResMut<Time<Virtual>>,
     status: Res<ClipLoadStatus>,
+    message: Option<Res<OverlayMessage>>,
     diagnostics: Res<DiagnosticsStore>,
     agents: Query<(&CrowdAgent, &crate::ecs::Walker, &crate::ecs::WalkerPose)>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    if let Some(err) = state.message.clone().or_else(|| status.error.clone()) {
+    if let Some(err) = message
+        .map(|m| m.0.clone())
+        .or_else(|| status.error.clone())
+    {
         egui::Window::new("clip error")
             .anchor(egui::Align2::CENTER_TOP, [0.0, 10.0])
             .show(ctx, |ui| {

@@ -2,15 +2,16 @@
 //! the shared skeleton, driven by the agent's world joints. All agents share two meshes and one
 //! material per age decade, so Bevy's automatic batching draws a crowd in a handful of calls.
 //!
-//! [`MannequinPlugin`] attaches a mannequin to every agent with a [`crate::crowd::CrowdAgent`]
-//! (bone entities are children of the agent), colours it by decade (teal for the 20s through
+//! [`MannequinPlugin`] attaches a mannequin to every agent with an [`AgeWalk`] (bone entities are
+//! children of the agent), colours it by the decade of its age (the crowd's, or the
+//! [`AgeWalk::age`]; parameters without an age count as the 20s) (teal for the 20s through
 //! yellow to magenta for the 90s, [`DECADE_COLOURS`]) and poses it after
 //! [`AgeWalkSystems::WriteTransforms`].
 
 use bevy::prelude::*;
 
 use crate::crowd::{CrowdAgent, CrowdSystems};
-use crate::ecs::{AgeWalkClip, AgeWalkSystems, BaseClip, WalkerPose};
+use crate::ecs::{AgeWalk, AgeWalkClip, AgeWalkSystems, BaseClip, WalkerPose};
 use crate::motion::roles::{JointMap, Side};
 use crate::motion::skeleton::Skeleton;
 
@@ -25,6 +26,14 @@ pub const DECADE_COLOURS: [[u8; 3]; 8] = [
     [225, 100, 98],
     [177, 42, 144],
 ];
+
+/// The age an agent is drawn as: the crowd's, else its [`AgeWalk::age`], else 20.
+pub fn drawn_age(walk: &AgeWalk, crowd: Option<&CrowdAgent>) -> f32 {
+    crowd
+        .map(|c| c.age)
+        .or(walk.age.map(|a| a.years))
+        .unwrap_or(20.0)
+}
 
 /// The decade bucket (0 = 20s … 7 = 90s) of an age.
 pub fn decade_index(age: f32) -> usize {
@@ -189,13 +198,13 @@ fn prepare_bones(
 fn attach_mannequins(
     mut commands: Commands,
     assets: Res<MannequinAssets>,
-    agents: Query<(Entity, &CrowdAgent), Without<Mannequin>>,
+    agents: Query<(Entity, &AgeWalk, Option<&CrowdAgent>), Without<Mannequin>>,
 ) {
     if assets.bones.is_empty() {
         return;
     }
-    for (e, agent) in &agents {
-        let decade = decade_index(agent.age);
+    for (e, walk, crowd) in &agents {
+        let decade = decade_index(drawn_age(walk, crowd));
         let bones: Vec<Entity> = assets
             .bones
             .iter()
@@ -224,11 +233,14 @@ fn attach_mannequins(
 
 fn recolour(
     assets: Res<MannequinAssets>,
-    mut agents: Query<(&CrowdAgent, &mut Mannequin), Changed<CrowdAgent>>,
+    mut agents: Query<
+        (&AgeWalk, Option<&CrowdAgent>, &mut Mannequin),
+        Or<(Changed<CrowdAgent>, Changed<AgeWalk>)>,
+    >,
     mut materials: Query<&mut MeshMaterial3d<StandardMaterial>, With<MannequinBone>>,
 ) {
-    for (agent, mut m) in &mut agents {
-        let decade = decade_index(agent.age);
+    for (walk, crowd, mut m) in &mut agents {
+        let decade = decade_index(drawn_age(walk, crowd));
         if decade == m.decade {
             continue;
         }

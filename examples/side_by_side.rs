@@ -1,0 +1,180 @@
+//! A labelled line-up for judging the walks by eye, all walking on the spot in side view: the same
+//! walk at ages 20, 40, 60, 70, 80 and 90 (front row), and the four posture types at curvature 0.5
+//! (middle row) and 1.0 (back row).
+//!
+//! ```sh
+//! cargo run --release --example side_by_side -- [--screenshot OUT.png --frames K]
+//! ```
+
+use std::path::PathBuf;
+
+use agewalk::age::{AgeParams, PostureType};
+use agewalk::ecs::{AgeWalk, AgeWalkClip, AgeWalkPlugin, BaseClip, Walker};
+use agewalk::render::MannequinPlugin;
+use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
+use bevy::diagnostic::FrameCount;
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured, save_to_disk};
+use bevy::winit::WinitSettings;
+use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
+use clap::Parser;
+
+#[derive(Parser, Debug, Clone, Resource)]
+#[command(about = "A line-up of ages and posture types")]
+struct Args {
+    /// Save a screenshot to this PNG after `--frames` frames, then exit.
+    #[arg(long)]
+    screenshot: Option<PathBuf>,
+    /// Frames to render before the screenshot.
+    #[arg(long, default_value_t = 120)]
+    frames: u32,
+}
+
+/// The text shown over an agent.
+#[derive(Component)]
+struct Label(String);
+
+fn main() -> AppExit {
+    let args = Args::parse();
+    App::new()
+        .add_plugins(DefaultPlugins.set(WindowPlugin {
+            primary_window: Some(Window {
+                title: "agewalk line-up".into(),
+                resolution: (1280, 720).into(),
+                ..default()
+            }),
+            ..default()
+        }))
+        .insert_resource(WinitSettings::continuous())
+        .insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
+        .add_plugins((
+            AgeWalkPlugin::default(),
+            MannequinPlugin,
+            FreeCameraPlugin,
+            EguiPlugin::default(),
+        ))
+        .insert_resource(args)
+        .add_systems(Startup, setup)
+        .add_systems(Update, screenshot)
+        .add_systems(EguiPrimaryContextPass, labels)
+        .run()
+}
+
+fn setup(
+    mut commands: Commands,
+    mut clips: ResMut<Assets<BaseClip>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP))
+        .expect("the shipped clip loads");
+    commands.insert_resource(AgeWalkClip(clips.add(clip)));
+    let side = std::f32::consts::FRAC_PI_2; // walking towards +X: seen from the side
+    let mut spawn = |walk: AgeWalk, x: f32, z: f32, label: String| {
+        commands.spawn((
+            walk.on_the_spot(),
+            Walker::new(side, 0.0),
+            Transform::from_xyz(x, 0.0, z),
+            Label(label),
+        ));
+    };
+    for (i, age) in [20.0, 40.0, 60.0, 70.0, 80.0, 90.0].into_iter().enumerate() {
+        spawn(
+            AgeWalk::from_age(age),
+            i as f32 * 1.3,
+            0.0,
+            format!("age {age}"),
+        );
+    }
+    for (row, c) in [(1.0, 0.5), (2.0, 1.0)] {
+        for (i, t) in PostureType::ALL.into_iter().enumerate() {
+            let p = AgeParams {
+                posture: Some(t),
+                curvature: c,
+                ..default()
+            };
+            spawn(
+                AgeWalk::from_params(p),
+                0.65 + i as f32 * 1.7,
+                -2.8 * row,
+                format!("{t} {c}"),
+            );
+        }
+    }
+    commands.spawn((
+        Mesh3d(meshes.add(Plane3d::default().mesh().size(30.0, 20.0))),
+        MeshMaterial3d(materials.add(StandardMaterial {
+            base_color: Color::srgb(0.75, 0.75, 0.72),
+            perceptual_roughness: 1.0,
+            ..default()
+        })),
+    ));
+    commands.spawn((
+        DirectionalLight {
+            illuminance: 8000.0,
+            shadow_maps_enabled: true,
+            ..default()
+        },
+        Transform::from_xyz(-4.0, 10.0, 8.0).looking_at(Vec3::new(3.0, 0.0, -2.0), Vec3::Y),
+    ));
+    commands.insert_resource(GlobalAmbientLight {
+        color: Color::WHITE,
+        brightness: 400.0,
+        ..default()
+    });
+    commands.spawn((
+        Camera3d::default(),
+        Transform::from_xyz(3.25, 6.0, 7.5).looking_at(Vec3::new(3.25, 0.3, -2.9), Vec3::Y),
+        FreeCamera::default(),
+    ));
+}
+
+/// Draws each agent's label over its head.
+fn labels(
+    mut contexts: EguiContexts,
+    cams: Query<(&Camera, &GlobalTransform)>,
+    agents: Query<(&Transform, &Label)>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    let Ok((camera, cam_t)) = cams.single() else {
+        return Ok(());
+    };
+    for (i, (t, label)) in agents.iter().enumerate() {
+        let Ok(p) = camera.world_to_viewport(cam_t, t.translation + Vec3::Y * 0.95) else {
+            continue;
+        };
+        egui::Area::new(egui::Id::new(("label", i)))
+            .fixed_pos(egui::pos2(p.x - 40.0, p.y))
+            .show(ctx, |ui| {
+                ui.label(
+                    egui::RichText::new(&label.0)
+                        .color(egui::Color32::BLACK)
+                        .size(14.0),
+                );
+            });
+    }
+    Ok(())
+}
+
+fn screenshot(
+    mut commands: Commands,
+    args: Res<Args>,
+    frame: Res<FrameCount>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let Some(path) = &args.screenshot else { return };
+    if frame.0 == args.frames {
+        commands
+            .spawn(Screenshot::primary_window())
+            .observe(save_to_disk(path.clone()))
+            .observe(
+                |_: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
+                    exit.write(AppExit::Success);
+                },
+            );
+    }
+    if frame.0 > args.frames + 300 {
+        error!("the screenshot never arrived");
+        exit.write(AppExit::error());
+    }
+}

@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkClip, AgeWalkPlugin, BaseClip};
 use agewalk::overlay::{OverlayMessage, OverlayPlugin};
-use agewalk::render::MannequinPlugin;
+use agewalk::render::{DebugDraw, MannequinPlugin};
 use bevy::asset::RenderAssetUsages;
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
 use bevy::diagnostic::FrameCount;
@@ -49,6 +49,12 @@ struct Args {
     /// No overlay panel.
     #[arg(long)]
     no_overlay: bool,
+    /// Start with the stance-foot markers on.
+    #[arg(long)]
+    markers: bool,
+    /// Start with the camera close to the plaza's centre.
+    #[arg(long)]
+    close: bool,
 }
 
 fn main() -> AppExit {
@@ -80,6 +86,12 @@ fn main() -> AppExit {
     .add_systems(Update, (follow_toggle, follow, screenshot));
     if !args.no_overlay {
         app.add_plugins(OverlayPlugin);
+    }
+    if args.markers {
+        app.insert_resource(DebugDraw {
+            stance_markers: true,
+            skeleton: false,
+        });
     }
     app.run()
 }
@@ -144,9 +156,10 @@ fn scene(
     mut materials: ResMut<Assets<StandardMaterial>>,
     mut images: ResMut<Assets<Image>>,
     config: Res<CrowdConfig>,
+    args: Res<Args>,
 ) {
     let size = config.half_size * 2.0 + 10.0;
-    let tiles = size / 2.0; // one checker square = 2 m / 8 … one texture repeat per 2 m
+    let tiles = size / 4.0; // the texture (8 × 8 squares) repeats every 4 m: 0.5 m squares
     let mut plane = Plane3d::default().mesh().size(size, size).build();
     if let Some(bevy::mesh::VertexAttributeValues::Float32x2(uvs)) =
         plane.attribute_mut(Mesh::ATTRIBUTE_UV_0)
@@ -206,7 +219,11 @@ fn scene(
     });
     commands.spawn((
         Camera3d::default(),
-        Transform::from_xyz(0.0, 16.0, 30.0).looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::Y),
+        if args.close {
+            Transform::from_xyz(0.0, 4.0, 9.0).looking_at(Vec3::new(0.0, 0.5, 0.0), Vec3::Y)
+        } else {
+            Transform::from_xyz(0.0, 16.0, 30.0).looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::Y)
+        },
         FreeCamera {
             walk_speed: 8.0,
             run_speed: 25.0,

@@ -24,4 +24,6 @@ pub mod systems;
 
 pub use asset::{BaseClip, BaseClipError, BaseClipLoader};
 pub use components::{AgeSpec, AgeWalk, Walker, WalkerPose};
-pub use plugin::{AgeWalkClip, AgeWalkPlugin, AgeWalkSettings, AgeWalkSystems, ClipLoadStatus};
+pub use plugin::{
+    AgeWalkClip, AgeWalkPlugin, AgeWalkSettings, AgeWalkSystems, AgeWalkTiming, ClipLoadStatus,
+};

@@ -54,6 +54,33 @@ impl Default for AgeWalkSettings {
     }
 }
 
+/// How long the walkers' systems took, from the start of [`AgeWalkSystems::Resolve`] to the end
+/// of [`AgeWalkSystems::WriteTransforms`] (wall-clock, milliseconds).
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct AgeWalkTiming {
+    /// Last frame.
+    pub last_ms: f32,
+    /// Smoothed over about 30 frames.
+    pub smoothed_ms: f32,
+    started: Option<std::time::Instant>,
+}
+
+fn timing_start(mut t: ResMut<AgeWalkTiming>) {
+    t.started = Some(std::time::Instant::now());
+}
+
+fn timing_end(mut t: ResMut<AgeWalkTiming>) {
+    if let Some(start) = t.started.take() {
+        let ms = start.elapsed().as_secs_f32() * 1000.0;
+        t.last_ms = ms;
+        t.smoothed_ms = if t.smoothed_ms == 0.0 {
+            ms
+        } else {
+            t.smoothed_ms + (ms - t.smoothed_ms) / 30.0
+        };
+    }
+}
+
 /// Whether the shared clip is there, and the load error if it failed (for an app to show).
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct ClipLoadStatus {
@@ -89,6 +116,7 @@ impl Plugin for AgeWalkPlugin {
             .init_asset_loader::<BaseClipLoader>()
             .init_resource::<AgeWalkSettings>()
             .init_resource::<ClipLoadStatus>()
+            .init_resource::<AgeWalkTiming>()
             .configure_sets(
                 Update,
                 (
@@ -114,6 +142,8 @@ impl Plugin for AgeWalkPlugin {
                     systems::pose_kinematics.in_set(AgeWalkSystems::Kinematics),
                     systems::stance_lock.in_set(AgeWalkSystems::StanceLock),
                     systems::write_transforms.in_set(AgeWalkSystems::WriteTransforms),
+                    timing_start.before(AgeWalkSystems::Resolve),
+                    timing_end.after(AgeWalkSystems::WriteTransforms),
                 ),
             );
         if let Some(path) = &self.clip_path {

@@ -11,8 +11,8 @@ use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
 
 use crate::age::model::speed_ratio;
 use crate::crowd::{AgeMix, CrowdAgent, CrowdConfig, DECADES};
-use crate::ecs::{AgeWalkSettings, ClipLoadStatus};
-use crate::render::DECADE_COLOURS;
+use crate::ecs::{AgeWalkSettings, AgeWalkTiming, ClipLoadStatus};
+use crate::render::{DECADE_COLOURS, DebugDraw};
 
 /// The overlay's staged edits.
 #[derive(Resource, Clone, Debug, PartialEq)]
@@ -65,6 +65,8 @@ fn panel(
     mut time: ResMut<Time<Virtual>>,
     status: Res<ClipLoadStatus>,
     message: Option<Res<OverlayMessage>>,
+    timing: Res<AgeWalkTiming>,
+    mut draw: ResMut<DebugDraw>,
     diagnostics: Res<DiagnosticsStore>,
     agents: Query<(&CrowdAgent, &crate::ecs::Walker, &crate::ecs::WalkerPose)>,
 ) -> Result {
@@ -96,6 +98,11 @@ fn panel(
             ui.label(format!(
                 "{fps:.0} fps, {ms:.1} ms per frame, {} agents",
                 agents.iter().count()
+            ));
+            ui.label(format!(
+                "walk simulation {:.2} ms, rendering and the rest {:.1} ms",
+                timing.smoothed_ms,
+                (ms as f32 - timing.smoothed_ms).max(0.0)
             ));
             ui.separator();
             ui.label("age mix (share per decade)");
@@ -135,6 +142,11 @@ fn panel(
                 &mut settings.lock,
                 "stance-foot lock (off: root motion, feet skate)",
             );
+            ui.checkbox(
+                &mut draw.stance_markers,
+                "stance-foot markers (green: pivot)",
+            );
+            ui.checkbox(&mut draw.skeleton, "skeleton lines");
             let mut paused = time.is_paused();
             if ui.checkbox(&mut paused, "pause").changed() {
                 if paused { time.pause() } else { time.unpause() }

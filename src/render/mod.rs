@@ -136,22 +136,76 @@ pub struct Mannequin {
 #[derive(Component, Debug)]
 pub struct MannequinBone;
 
+/// Debug drawing (gizmos): planted-foot anchors and skeleton lines.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct DebugDraw {
+    /// A ring at every planted foot's anchor (green at the pivot, white for a held foot).
+    pub stance_markers: bool,
+    /// Lines from each joint to its parent.
+    pub skeleton: bool,
+}
+
+fn debug_draw(
+    draw: Res<DebugDraw>,
+    clip: Option<Res<AgeWalkClip>>,
+    clips: Res<Assets<BaseClip>>,
+    agents: Query<&WalkerPose>,
+    mut gizmos: Gizmos,
+) {
+    if !draw.stance_markers && !draw.skeleton {
+        return;
+    }
+    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+        return;
+    };
+    let skel = base.cycle().skeleton();
+    let flat = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
+    for pose in &agents {
+        if draw.stance_markers {
+            for (i, side) in Side::BOTH.into_iter().enumerate() {
+                if let Some((_, a)) = pose.planted[i] {
+                    let colour = if pose.pivot == Some(side) {
+                        Color::srgb(0.1, 0.9, 0.2)
+                    } else {
+                        Color::WHITE
+                    };
+                    gizmos.circle(Isometry3d::new(a + Vec3::Y * 0.01, flat), 0.06, colour);
+                }
+            }
+        }
+        if draw.skeleton && pose.world.positions.len() == skel.len() {
+            for (j, joint) in skel.joints().iter().enumerate() {
+                if let Some(p) = joint.parent {
+                    gizmos.line(
+                        pose.world.positions[p],
+                        pose.world.positions[j],
+                        Color::BLACK,
+                    );
+                }
+            }
+        }
+    }
+}
+
 /// Builds, colours and poses the mannequins.
 #[derive(Clone, Debug, Default)]
 pub struct MannequinPlugin;
 
 impl Plugin for MannequinPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(Startup, setup_assets).add_systems(
-            Update,
-            (
-                (prepare_bones, attach_mannequins, recolour)
-                    .chain()
-                    .after(CrowdSystems::Populate)
-                    .before(AgeWalkSystems::Resolve),
-                pose_mannequins.after(AgeWalkSystems::WriteTransforms),
-            ),
-        );
+        app.init_resource::<DebugDraw>()
+            .add_systems(Startup, setup_assets)
+            .add_systems(
+                Update,
+                (
+                    (prepare_bones, attach_mannequins, recolour)
+                        .chain()
+                        .after(CrowdSystems::Populate)
+                        .before(AgeWalkSystems::Resolve),
+                    pose_mannequins.after(AgeWalkSystems::WriteTransforms),
+                    debug_draw.after(AgeWalkSystems::WriteTransforms),
+                ),
+            );
     }
 }
 
@@ -231,12 +285,12 @@ fn attach_mannequins(
     }
 }
 
+/// Agents whose age may have changed.
+type AgeChanged = Or<(Changed<CrowdAgent>, Changed<AgeWalk>)>;
+
 fn recolour(
     assets: Res<MannequinAssets>,
-    mut agents: Query<
-        (&AgeWalk, Option<&CrowdAgent>, &mut Mannequin),
-        Or<(Changed<CrowdAgent>, Changed<AgeWalk>)>,
-    >,
+    mut agents: Query<(&AgeWalk, Option<&CrowdAgent>, &mut Mannequin), AgeChanged>,
     mut materials: Query<&mut MeshMaterial3d<StandardMaterial>, With<MannequinBone>>,
 ) {
     for (walk, crowd, mut m) in &mut agents {

@@ -200,3 +200,40 @@ fn same_seed_same_crowd() {
     assert!(run(5) == run(5));
     assert!(run(5) != run(6));
 }
+
+#[test]
+fn an_own_posture_mix_sets_the_older_agents_postures() {
+    use agewalk::age::PostureType;
+    use agewalk::ecs::Walker;
+    let only_bent = Some([0.0, 0.0, 0.0, 0.0, 1.0]);
+    let mut app = app(CrowdConfig {
+        agents: 80,
+        mix: AgeMix::RETIREMENT_VILLAGE,
+        posture_mix: only_bent,
+        ..Default::default()
+    });
+    for _ in 0..3 {
+        app.update();
+    }
+    let mut q = app.world_mut().query::<(&CrowdAgent, &Walker)>();
+    let mut older = 0;
+    for (a, w) in q.iter(app.world()) {
+        if a.age >= 60.0 {
+            older += 1;
+            assert_eq!(
+                w.current.posture,
+                Some(PostureType::HandOnKnee),
+                "age {}",
+                a.age
+            );
+        } else {
+            assert_ne!(
+                w.current.posture,
+                Some(PostureType::HandOnKnee),
+                "age {}",
+                a.age
+            );
+        }
+    }
+    assert!(older > 40, "{older} agents over 60");
+}

@@ -287,6 +287,28 @@ impl AgeModel {
             25.0
         };
         let (posture, curvature) = posture_for_age(age, seed);
+        self.params_with_posture(age, sex, posture, curvature)
+    }
+
+    /// Parameters for a person of `age` years with a given posture and curvature (a user's
+    /// choice instead of the age's mix); the stride still gives the norm's speed.
+    pub fn params_with_posture(
+        &self,
+        age: f32,
+        sex: Option<Sex>,
+        posture: Option<PostureType>,
+        curvature: f32,
+    ) -> AgeParams {
+        let age = if age.is_finite() {
+            age.clamp(0.0, 120.0)
+        } else {
+            25.0
+        };
+        let curvature = if curvature.is_finite() && posture.is_some() {
+            curvature.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let target = speed_ratio(age, sex);
         AgeParams {
             posture,

@@ -111,6 +111,9 @@ pub struct CrowdConfig {
     pub mix: AgeMix,
     /// Share of women, 0–1 (speed norms by sex).
     pub female_share: f32,
+    /// The posture mix of agents aged 60 and over, as weights of none, extended, S-shaped,
+    /// flexed, hand-on-knee; `None` leaves it to the age model's mix by age.
+    pub posture_mix: Option<[f32; 5]>,
 }
 
 impl Default for CrowdConfig {
@@ -121,6 +124,7 @@ impl Default for CrowdConfig {
             half_size: 25.0,
             mix: AgeMix::BALANCED,
             female_share: 0.5,
+            posture_mix: None,
         }
     }
 }
@@ -197,11 +201,41 @@ fn person(config: &CrowdConfig, index: u32) -> (f32, Sex, u64) {
     (age, sex, rng)
 }
 
-fn walk_for(config: &CrowdConfig, index: u32, age: f32, sex: Sex) -> AgeWalk {
+/// Age from which [`CrowdConfig::posture_mix`] applies.
+pub const POSTURE_MIX_FROM: f32 = 60.0;
+
+fn walk_for(
+    config: &CrowdConfig,
+    index: u32,
+    age: f32,
+    sex: Sex,
+    model: Option<&crate::age::AgeModel>,
+) -> AgeWalk {
+    let seed = config.seed.wrapping_add(index as u64);
+    if let (Some(weights), Some(model), true) = (config.posture_mix, model, age >= POSTURE_MIX_FROM)
+    {
+        let mut rng = seed ^ 0x5151_7a7a;
+        let total: f32 = weights.iter().map(|w| w.max(0.0)).sum();
+        let u = splitmix(&mut rng) * total;
+        let mut acc = 0.0;
+        let mut k = 0;
+        for (i, w) in weights.iter().enumerate() {
+            acc += w.max(0.0);
+            k = i;
+            if u < acc {
+                break;
+            }
+        }
+        let posture = crate::ecs::systems::POSTURES[k];
+        let curvature = (crate::age::model::mean_curvature(age)
+            * (0.75 + 0.5 * splitmix(&mut rng)))
+        .clamp(0.0, 1.0);
+        return AgeWalk::from_params(model.params_with_posture(age, Some(sex), posture, curvature));
+    }
     AgeWalk::from_age_spec(AgeSpec {
         years: age,
         sex: Some(sex),
-        seed: Some(config.seed.wrapping_add(index as u64)),
+        seed: Some(seed),
     })
 }
 
@@ -210,11 +244,20 @@ fn walk_for(config: &CrowdConfig, index: u32, age: f32, sex: Sex) -> AgeWalk {
 pub fn populate(
     mut commands: Commands,
     config: Res<CrowdConfig>,
+    clip: Option<Res<crate::ecs::AgeWalkClip>>,
+    clips: Res<Assets<crate::ecs::BaseClip>>,
     mut agents: Query<(Entity, &mut CrowdAgent, &mut AgeWalk)>,
     mut last: Local<Option<CrowdConfig>>,
 ) {
+    let model = clip.and_then(|c| clips.get(&c.0)).map(|b| &b.age_model);
+    if config.posture_mix.is_some() && model.is_none() {
+        return; // the posture override needs the clip's age model: wait for it
+    }
     let reage = last.as_ref().is_some_and(|l| {
-        l.mix != config.mix || l.female_share != config.female_share || l.seed != config.seed
+        l.mix != config.mix
+            || l.female_share != config.female_share
+            || l.seed != config.seed
+            || l.posture_mix != config.posture_mix
     });
     if last.as_ref() == Some(&*config) {
         return;
@@ -231,7 +274,7 @@ pub fn populate(
             let (age, sex, _) = person(&config, agent.index);
             agent.age = age;
             agent.sex = sex;
-            *walk = walk_for(&config, agent.index, age, sex);
+            *walk = walk_for(&config, agent.index, age, sex, model);
         }
     }
     let have: std::collections::HashSet<u32> = present.iter().map(|(i, _)| *i).collect();
@@ -253,7 +296,7 @@ pub fn populate(
                 goal,
                 rng,
             },
-            walk_for(&config, index, age, sex),
+            walk_for(&config, index, age, sex, model),
             Walker::new(heading, phase),
             Transform::from_xyz(start.x, 0.0, start.y),
         ));

@@ -130,6 +130,28 @@ fn panel(
                 egui::Slider::new(&mut state.pending.female_share, 0.0..=1.0)
                     .text("share of women"),
             );
+            let mut own_mix = state.pending.posture_mix.is_some();
+            ui.checkbox(
+                &mut own_mix,
+                "own posture mix for ages 60+ (else the age model's)",
+            );
+            if own_mix {
+                let mix = state
+                    .pending
+                    .posture_mix
+                    .get_or_insert([0.2, 0.2, 0.2, 0.3, 0.1]);
+                for (w, name) in mix.iter_mut().zip([
+                    "upright",
+                    "extended",
+                    "s-shaped",
+                    "flexed",
+                    "hand-on-knee",
+                ]) {
+                    ui.add(egui::Slider::new(w, 0.0..=1.0).text(name));
+                }
+            } else {
+                state.pending.posture_mix = None;
+            }
             ui.add(egui::Slider::new(&mut state.pending.agents, 1..=3000).text("agents"));
             ui.horizontal(|ui| {
                 if ui.button("apply").clicked() {
@@ -185,6 +207,35 @@ fn panel(
                     ui.end_row();
                 }
             });
+            // The same as a plot: measured speed ratio per decade (points) against the norm
+            // (line), both relative to the 20s.
+            let measured: Vec<[f64; 2]> = DECADES
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| sums[*k].1 > 0)
+                .map(|(k, d)| {
+                    [
+                        *d as f64 + 5.0,
+                        (sums[k].0 / sums[k].1 as f32 / young) as f64,
+                    ]
+                })
+                .collect();
+            let norm: Vec<[f64; 2]> = (20..=95)
+                .step_by(1)
+                .map(|a| [a as f64, speed_ratio(a as f32, None) as f64])
+                .collect();
+            egui_plot::Plot::new("speed_plot")
+                .height(150.0)
+                .include_y(0.6)
+                .include_y(1.1)
+                .legend(egui_plot::Legend::default())
+                .allow_drag(false)
+                .allow_zoom(false)
+                .allow_scroll(false)
+                .show(ui, |plot| {
+                    plot.line(egui_plot::Line::new("norm (Bohannon & Andrews 2011)", norm));
+                    plot.points(egui_plot::Points::new("measured", measured).radius(4.0));
+                });
         });
     Ok(())
 }

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 
 use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkClip, AgeWalkPlugin, BaseClip};
-use agewalk::overlay::{OverlayMessage, OverlayPlugin};
+use agewalk::overlay::{OverlayMessage, OverlayPlugin, Selected};
 use agewalk::render::{DebugDraw, MannequinPlugin};
 use bevy::asset::RenderAssetUsages;
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
@@ -55,6 +55,9 @@ struct Args {
     /// Start with the camera close to the plaza's centre.
     #[arg(long)]
     close: bool,
+    /// Start with this agent (by index) picked, its window open.
+    #[arg(long)]
+    select: Option<u32>,
 }
 
 fn main() -> AppExit {
@@ -83,7 +86,7 @@ fn main() -> AppExit {
     })
     .insert_resource(args.clone())
     .add_systems(Startup, (load_clip, scene))
-    .add_systems(Update, (follow_toggle, follow, screenshot));
+    .add_systems(Update, (follow_toggle, follow, screenshot, preselect));
     if !args.no_overlay {
         app.add_plugins(OverlayPlugin);
     }
@@ -118,6 +121,22 @@ fn load_clip(mut commands: Commands, args: Res<Args>, mut clips: ResMut<Assets<B
 
 fn shipped() -> BaseClip {
     BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).expect("the shipped clip loads")
+}
+
+/// `--select`: pick that agent once it exists.
+fn preselect(
+    args: Res<Args>,
+    selected: Option<ResMut<Selected>>,
+    agents: Query<(Entity, &agewalk::crowd::CrowdAgent)>,
+    mut done: Local<bool>,
+) {
+    let (Some(index), Some(mut selected), false) = (args.select, selected, *done) else {
+        return;
+    };
+    if let Some((e, _)) = agents.iter().find(|(_, a)| a.index == index) {
+        selected.0 = Some(e);
+        *done = true;
+    }
 }
 
 /// A checker texture so motion over the ground reads.

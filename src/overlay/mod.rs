@@ -3,7 +3,8 @@
 //! agents, mean speed per decade against the norm) and the clip's load error, if any.
 //!
 //! Edits are staged and take effect with "apply" (re-ageing the crowd in place, no respawn); the
-//! lock switch, pause and time scale act at once.
+//! lock switch, pause and time scale act at once. A left click on an agent opens its own window:
+//! age, measured speed, and its parameters to edit (the walk blends to them).
 
 use bevy::diagnostic::{DiagnosticsStore, FrameTimeDiagnosticsPlugin};
 use bevy::prelude::*;
@@ -23,6 +24,131 @@ pub struct OverlayState {
     pub visible: bool,
 }
 
+/// The agent picked with a left click, shown and edited in its own window.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Selected(pub Option<Entity>);
+
+/// Picks the agent under the cursor on a left click (the one whose body passes closest to the
+/// ray, within 0.5 m); a click on nothing clears the pick. Clicks on the panel are left to egui.
+fn pick(
+    mouse: Res<ButtonInput<MouseButton>>,
+    windows: Query<&Window>,
+    cams: Query<(&Camera, &GlobalTransform)>,
+    agents: Query<(Entity, &Transform), With<CrowdAgent>>,
+    mut contexts: EguiContexts,
+    mut selected: ResMut<Selected>,
+) -> Result {
+    if !mouse.just_pressed(MouseButton::Left) || contexts.ctx_mut()?.egui_wants_pointer_input() {
+        return Ok(());
+    }
+    let (Ok(window), Ok((camera, cam_t))) = (windows.single(), cams.single()) else {
+        return Ok(());
+    };
+    let Some(cursor) = window.cursor_position() else {
+        return Ok(());
+    };
+    let Ok(ray) = camera.viewport_to_world(cam_t, cursor) else {
+        return Ok(());
+    };
+    let mut best = None;
+    for (e, t) in &agents {
+        // The body: pelvis to 0.6 m above it; distance from the ray to its middle.
+        let centre = t.translation + Vec3::Y * 0.2;
+        let along = (centre - ray.origin).dot(*ray.direction);
+        if along <= 0.0 {
+            continue;
+        }
+        let d = (ray.origin + *ray.direction * along - centre).length();
+        if d < 0.5 && best.is_none_or(|(_, bd, ba)| d < bd || (d == bd && along < ba)) {
+            best = Some((e, d, along));
+        }
+    }
+    selected.0 = best.map(|(e, _, _)| e);
+    Ok(())
+}
+
+/// The picked agent's window: its age, measured speed and parameters, editable.
+fn agent_window(
+    mut contexts: EguiContexts,
+    mut selected: ResMut<Selected>,
+    mut agents: Query<(&CrowdAgent, &mut crate::ecs::AgeWalk, &crate::ecs::Walker)>,
+    mut gizmos: Gizmos,
+    transforms: Query<&Transform>,
+) -> Result {
+    let Some(e) = selected.0 else { return Ok(()) };
+    let Ok((agent, mut walk, walker)) = agents.get_mut(e) else {
+        selected.0 = None;
+        return Ok(());
+    };
+    if let Ok(t) = transforms.get(e) {
+        gizmos.circle(
+            Isometry3d::new(
+                Vec3::new(t.translation.x, 0.02, t.translation.z),
+                Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
+            ),
+            0.45,
+            Color::WHITE,
+        );
+    }
+    let ctx = contexts.ctx_mut()?;
+    let mut p = walker.current;
+    let mut open = true;
+    egui::Window::new(format!("agent {}", agent.index))
+        .open(&mut open)
+        .default_pos([980.0, 10.0])
+        .show(ctx, |ui| {
+            ui.label(format!(
+                "age {:.0}, {:?}, walking {:.2} m/s",
+                agent.age,
+                agent.sex,
+                walker.speed()
+            ));
+            let mut changed = false;
+            egui::ComboBox::from_label("posture")
+                .selected_text(p.posture.map_or("upright".to_string(), |t| t.to_string()))
+                .show_ui(ui, |ui| {
+                    for t in crate::ecs::systems::POSTURES {
+                        let name = t.map_or("upright".to_string(), |t| t.to_string());
+                        changed |= ui.selectable_value(&mut p.posture, t, name).changed();
+                    }
+                });
+            changed |= ui
+                .add(egui::Slider::new(&mut p.curvature, 0.0..=1.0).text("curvature"))
+                .changed();
+            changed |= ui
+                .add(
+                    egui::Slider::new(&mut p.stride_reduction, -0.25..=1.0)
+                        .text("stride reduction"),
+                )
+                .changed();
+            let mut arm = p.arm();
+            if ui
+                .add(egui::Slider::new(&mut arm, -0.25..=1.0).text("arm-swing reduction"))
+                .changed()
+            {
+                p.arm_reduction = Some(arm);
+                changed = true;
+            }
+            changed |= ui
+                .add(egui::Slider::new(&mut p.tempo, 0.5..=1.5).text("tempo"))
+                .changed();
+            if changed {
+                *walk = crate::ecs::AgeWalk::from_params(p);
+            }
+            if walk.age.is_none() && ui.button("back to its age").clicked() {
+                *walk = crate::ecs::AgeWalk::from_age_spec(crate::ecs::AgeSpec {
+                    years: agent.age,
+                    sex: Some(agent.sex),
+                    seed: None,
+                });
+            }
+        });
+    if !open {
+        selected.0 = None;
+    }
+    Ok(())
+}
+
 /// A message to show at the top of the screen (for example: the clip given could not be read).
 #[derive(Resource, Clone, Debug, PartialEq)]
 pub struct OverlayMessage(pub String);
@@ -39,8 +165,9 @@ impl Plugin for OverlayPlugin {
         if !app.is_plugin_added::<FrameTimeDiagnosticsPlugin>() {
             app.add_plugins(FrameTimeDiagnosticsPlugin::default());
         }
-        app.add_systems(Startup, init_state)
-            .add_systems(EguiPrimaryContextPass, panel);
+        app.init_resource::<Selected>()
+            .add_systems(Startup, init_state)
+            .add_systems(EguiPrimaryContextPass, (panel, pick, agent_window));
     }
 }
 
@@ -180,8 +307,11 @@ fn panel(
             {
                 time.set_relative_speed(speed);
             }
-            ui.separator();
-            ui.label("walking speed by decade, measured over the ground, against the norm");
+        });
+    egui::Window::new("walking speed by decade")
+        .anchor(egui::Align2::RIGHT_BOTTOM, [-10.0, -10.0])
+        .show(ctx, |ui| {
+            ui.label("measured over the ground, against the norm (ratios to the 20s)");
             let mut sums = [(0.0f32, 0usize); 8];
             for (a, w, _) in &agents {
                 let k = crate::render::decade_index(a.age);

@@ -8,7 +8,8 @@
 //! ```
 //!
 //! Camera: the free camera (WASD/arrows to move, hold the left mouse button and drag to look,
-//! scroll to change speed); F follows the agent nearest the plaza's centre, F again lets go.
+//! scroll to change speed); left click picks an agent (its window shows and edits its walk); F
+//! follows the picked agent (or the one nearest the centre), F again lets go.
 
 use std::path::PathBuf;
 
@@ -260,23 +261,27 @@ struct FollowCam {
 
 fn follow_toggle(
     keys: Res<ButtonInput<KeyCode>>,
+    selected: Option<Res<Selected>>,
     mut cams: Query<&mut FollowCam>,
     agents: Query<(Entity, &Transform), With<agewalk::crowd::CrowdAgent>>,
 ) {
     if !keys.just_pressed(KeyCode::KeyF) {
         return;
     }
+    let picked = selected.and_then(|s| s.0);
     for mut f in &mut cams {
         f.target = match f.target {
             Some(_) => None,
-            None => agents
-                .iter()
-                .min_by(|a, b| {
-                    a.1.translation
-                        .length()
-                        .total_cmp(&b.1.translation.length())
-                })
-                .map(|(e, _)| e),
+            None => picked.or_else(|| {
+                agents
+                    .iter()
+                    .min_by(|a, b| {
+                        a.1.translation
+                            .length()
+                            .total_cmp(&b.1.translation.length())
+                    })
+                    .map(|(e, _)| e)
+            }),
         };
     }
 }

@@ -85,6 +85,13 @@ fn agents_walk_to_goals_around_each_other_with_feet_planted() {
             continue;
         }
         let a = agents(&mut app);
+        for (_, x, p) in &a {
+            assert!(
+                p.x.abs() < 10.0 + 2.0 && p.z.abs() < 10.0 + 2.0,
+                "agent {} left the plaza: {p}",
+                x.index
+            );
+        }
         for i in 0..a.len() {
             for j in i + 1..a.len() {
                 let d = Vec2::new(a[i].2.x - a[j].2.x, a[i].2.z - a[j].2.z).length();

@@ -15,11 +15,8 @@
 
 use std::time::Duration;
 
-use agewalk::ecs::{
-    AgeSpec, AgeWalk, AgeWalkClip, AgeWalkPlugin, AgeWalkSystems, BaseClip, Walker, WalkerPose,
-};
+use agewalk::ecs::{AgeSpec, AgeWalk, AgeWalkSystems, BaseClip, Walker, WalkerPose};
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
 /// The joint entities of one agent, in skeleton order.
@@ -44,21 +41,7 @@ fn copy_to_joint_entities(
 }
 
 fn crowd(clip: &BaseClip, n: usize, joint_entities: bool) -> App {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        TransformPlugin,
-        AssetPlugin::default(),
-        AgeWalkPlugin::default(),
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-        1.0 / 60.0,
-    )));
-    let handle = app
-        .world_mut()
-        .resource_mut::<Assets<BaseClip>>()
-        .add(clip.clone());
-    app.insert_resource(AgeWalkClip(handle));
+    let mut app = agewalk::ecs::headless_app(clip.clone(), 1.0 / 60.0);
     let joints = clip.cycle().skeleton().len();
     for i in 0..n {
         let age = 20.0 + (i * 37 % 76) as f32;

@@ -16,15 +16,13 @@ use std::path::PathBuf;
 use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkClip, AgeWalkPlugin, BaseClip};
 use agewalk::overlay::{OverlayMessage, OverlayPlugin, Selected};
-use agewalk::render::{DebugDraw, MannequinPlugin};
+use agewalk::render::{DebugDraw, MannequinPlugin, ScreenshotAndExit, ScreenshotPlugin};
 use bevy::asset::RenderAssetUsages;
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
-use bevy::diagnostic::FrameCount;
 use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::light::CascadeShadowConfigBuilder;
 use bevy::prelude::*;
 use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
-use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured, save_to_disk};
 use bevy::winit::WinitSettings;
 use clap::Parser;
 
@@ -87,7 +85,14 @@ fn main() -> AppExit {
     })
     .insert_resource(args.clone())
     .add_systems(Startup, (load_clip, scene))
-    .add_systems(Update, (follow_toggle, follow, screenshot, preselect));
+    .add_systems(Update, (follow_toggle, follow, preselect))
+    .add_plugins(ScreenshotPlugin);
+    if let Some(path) = &args.screenshot {
+        app.insert_resource(ScreenshotAndExit {
+            path: path.clone(),
+            frames: args.frames,
+        });
+    }
     if !args.no_overlay {
         app.add_plugins(OverlayPlugin);
     }
@@ -298,28 +303,5 @@ fn follow(
         let eye = t.translation + behind + Vec3::Y * 1.2;
         cam.translation = cam.translation.lerp(eye, 0.1);
         cam.look_at(t.translation, Vec3::Y);
-    }
-}
-
-fn screenshot(
-    mut commands: Commands,
-    args: Res<Args>,
-    frame: Res<FrameCount>,
-    mut exit: MessageWriter<AppExit>,
-) {
-    let Some(path) = &args.screenshot else { return };
-    if frame.0 == args.frames {
-        commands
-            .spawn(Screenshot::primary_window())
-            .observe(save_to_disk(path.clone()))
-            .observe(
-                |_: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
-                    exit.write(AppExit::Success);
-                },
-            );
-    }
-    if frame.0 > args.frames + 300 {
-        error!("the screenshot never arrived");
-        exit.write(AppExit::error());
     }
 }

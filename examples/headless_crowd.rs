@@ -4,29 +4,15 @@
 //!
 //! Run with `cargo run --release --example headless_crowd`.
 
-use std::time::Duration;
-
 use agewalk::age::model::speed_ratio;
-use agewalk::ecs::{AgeSpec, AgeWalk, AgeWalkClip, AgeWalkPlugin, BaseClip, Walker, WalkerPose};
+use agewalk::ecs::{AgeSpec, AgeWalk, BaseClip, Walker, WalkerPose};
 use agewalk::motion::Side;
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP))?;
     let cycle = clip.cycle().clone();
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        TransformPlugin,
-        AssetPlugin::default(),
-        AgeWalkPlugin::default(),
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-        1.0 / 60.0,
-    )));
-    let handle = app.world_mut().resource_mut::<Assets<BaseClip>>().add(clip);
-    app.insert_resource(AgeWalkClip(handle));
+    let mut app = agewalk::ecs::headless_app(clip, 1.0 / 60.0);
     let agents: Vec<(f32, Entity)> = (0..100)
         .map(|i| {
             let age = 20.0 + 0.75 * i as f32;

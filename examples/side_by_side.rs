@@ -10,16 +10,14 @@ use std::path::PathBuf;
 
 use agewalk::age::{AgeParams, PostureType};
 use agewalk::ecs::{AgeWalk, AgeWalkClip, AgeWalkPlugin, BaseClip, Walker};
-use agewalk::render::MannequinPlugin;
+use agewalk::render::{MannequinPlugin, ScreenshotAndExit, ScreenshotPlugin};
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
-use bevy::diagnostic::FrameCount;
 use bevy::prelude::*;
-use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured, save_to_disk};
 use bevy::winit::WinitSettings;
 use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
 use clap::Parser;
 
-#[derive(Parser, Debug, Clone, Resource)]
+#[derive(Parser, Debug, Clone)]
 #[command(about = "A line-up of ages and posture types")]
 struct Args {
     /// Save a screenshot to this PNG after `--frames` frames, then exit.
@@ -36,28 +34,33 @@ struct Label(String);
 
 fn main() -> AppExit {
     let args = Args::parse();
-    App::new()
-        .add_plugins(DefaultPlugins.set(WindowPlugin {
-            primary_window: Some(Window {
-                title: "agewalk line-up".into(),
-                resolution: (1280, 720).into(),
-                ..default()
-            }),
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title: "agewalk line-up".into(),
+            resolution: (1280, 720).into(),
             ..default()
-        }))
-        .insert_resource(WinitSettings::continuous())
-        .insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
-        .add_plugins((
-            AgeWalkPlugin::default(),
-            MannequinPlugin,
-            FreeCameraPlugin,
-            EguiPlugin::default(),
-        ))
-        .insert_resource(args)
-        .add_systems(Startup, setup)
-        .add_systems(Update, screenshot)
-        .add_systems(EguiPrimaryContextPass, labels)
-        .run()
+        }),
+        ..default()
+    }))
+    .insert_resource(WinitSettings::continuous())
+    .insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
+    .add_plugins((
+        AgeWalkPlugin::default(),
+        MannequinPlugin,
+        FreeCameraPlugin,
+        EguiPlugin::default(),
+    ))
+    .add_plugins(ScreenshotPlugin)
+    .add_systems(Startup, setup)
+    .add_systems(EguiPrimaryContextPass, labels);
+    if let Some(path) = args.screenshot {
+        app.insert_resource(ScreenshotAndExit {
+            path,
+            frames: args.frames,
+        });
+    }
+    app.run()
 }
 
 fn setup(
@@ -154,27 +157,4 @@ fn labels(
             });
     }
     Ok(())
-}
-
-fn screenshot(
-    mut commands: Commands,
-    args: Res<Args>,
-    frame: Res<FrameCount>,
-    mut exit: MessageWriter<AppExit>,
-) {
-    let Some(path) = &args.screenshot else { return };
-    if frame.0 == args.frames {
-        commands
-            .spawn(Screenshot::primary_window())
-            .observe(save_to_disk(path.clone()))
-            .observe(
-                |_: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
-                    exit.write(AppExit::Success);
-                },
-            );
-    }
-    if frame.0 > args.frames + 300 {
-        error!("the screenshot never arrived");
-        exit.write(AppExit::error());
-    }
 }

@@ -2,13 +2,11 @@
 //! place, changing the count.
 
 use std::sync::OnceLock;
-use std::time::Duration;
 
 use agewalk::crowd::{AgeMix, CrowdAgent, CrowdConfig, CrowdPlugin};
-use agewalk::ecs::{AgeWalkClip, AgeWalkPlugin, BaseClip, WalkerPose};
+use agewalk::ecs::{BaseClip, WalkerPose};
 use agewalk::motion::Side;
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
 
 fn shipped() -> &'static BaseClip {
     static CLIP: OnceLock<BaseClip> = OnceLock::new();
@@ -16,23 +14,8 @@ fn shipped() -> &'static BaseClip {
 }
 
 fn app(config: CrowdConfig) -> App {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        TransformPlugin,
-        AssetPlugin::default(),
-        AgeWalkPlugin::default(),
-        CrowdPlugin,
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-        1.0 / 60.0,
-    )))
-    .insert_resource(config);
-    let handle = app
-        .world_mut()
-        .resource_mut::<Assets<BaseClip>>()
-        .add(shipped().clone());
-    app.insert_resource(AgeWalkClip(handle));
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), 1.0 / 60.0);
+    app.add_plugins(CrowdPlugin).insert_resource(config);
     app
 }
 

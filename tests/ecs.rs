@@ -8,8 +8,7 @@ use std::time::Duration;
 use agewalk::age::model::speed_ratio;
 use agewalk::age::{AgeParams, PostureType};
 use agewalk::ecs::{
-    AgeSpec, AgeWalk, AgeWalkClip, AgeWalkPlugin, AgeWalkSettings, BaseClip, ClipLoadStatus,
-    Walker, WalkerPose,
+    AgeSpec, AgeWalk, AgeWalkPlugin, AgeWalkSettings, BaseClip, ClipLoadStatus, Walker, WalkerPose,
 };
 use agewalk::motion::Side;
 use bevy::prelude::*;
@@ -23,21 +22,7 @@ fn shipped() -> &'static BaseClip {
 const DT: f64 = 1.0 / 60.0;
 
 fn app() -> App {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        TransformPlugin,
-        AssetPlugin::default(),
-        AgeWalkPlugin::default(),
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
-        DT,
-    )));
-    let handle = app
-        .world_mut()
-        .resource_mut::<Assets<BaseClip>>()
-        .add(shipped().clone());
-    app.insert_resource(AgeWalkClip(handle));
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT);
     app.finish();
     app.cleanup();
     app

@@ -27,3 +27,35 @@ pub use components::{AgeSpec, AgeWalk, Walker, WalkerPose};
 pub use plugin::{
     AgeWalkClip, AgeWalkPlugin, AgeWalkSettings, AgeWalkSystems, AgeWalkTiming, ClipLoadStatus,
 };
+
+/// A headless app ready to walk agents: `MinimalPlugins`, `TransformPlugin`, `AssetPlugin` and
+/// [`AgeWalkPlugin`], a fixed time step of `step_s` seconds per `app.update()`, and `clip` as the
+/// shared [`AgeWalkClip`]. Spawn agents and call `update()`; the first update has a zero step.
+///
+/// ```no_run
+/// use agewalk::ecs::{headless_app, AgeWalk, BaseClip, WalkerPose};
+/// use bevy::prelude::*;
+/// let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).unwrap();
+/// let mut app = headless_app(clip, 1.0 / 60.0);
+/// let agent = app.world_mut().spawn((AgeWalk::from_age(80.0), Transform::default())).id();
+/// for _ in 0..120 {
+///     app.update();
+/// }
+/// let head = app.world().get::<WalkerPose>(agent).unwrap().world.positions[16];
+/// ```
+pub fn headless_app(clip: BaseClip, step_s: f64) -> bevy::app::App {
+    use bevy::prelude::*;
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        TransformPlugin,
+        AssetPlugin::default(),
+        AgeWalkPlugin::default(),
+    ))
+    .insert_resource(bevy::time::TimeUpdateStrategy::ManualDuration(
+        std::time::Duration::from_secs_f64(step_s),
+    ));
+    let handle = app.world_mut().resource_mut::<Assets<BaseClip>>().add(clip);
+    app.insert_resource(AgeWalkClip(handle));
+    app
+}

@@ -371,3 +371,49 @@ fn pose_mannequins(
         }
     }
 }
+
+/// Saves the primary window to `path` after `frames` frames and exits (with an error if the
+/// capture never arrives): the demos' `--screenshot` mode. Add it with [`ScreenshotPlugin`].
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct ScreenshotAndExit {
+    /// The PNG to write.
+    pub path: std::path::PathBuf,
+    /// Frames to render first.
+    pub frames: u32,
+}
+
+/// Runs [`ScreenshotAndExit`] when that resource is present.
+#[derive(Clone, Debug, Default)]
+pub struct ScreenshotPlugin;
+
+impl Plugin for ScreenshotPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(
+            Update,
+            screenshot_and_exit.run_if(resource_exists::<ScreenshotAndExit>),
+        );
+    }
+}
+
+fn screenshot_and_exit(
+    mut commands: Commands,
+    shot: Res<ScreenshotAndExit>,
+    frame: Res<bevy::diagnostic::FrameCount>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured, save_to_disk};
+    if frame.0 == shot.frames {
+        commands
+            .spawn(Screenshot::primary_window())
+            .observe(save_to_disk(shot.path.clone()))
+            .observe(
+                |_: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
+                    exit.write(AppExit::Success);
+                },
+            );
+    }
+    if frame.0 > shot.frames + 300 {
+        error!("the screenshot never arrived");
+        exit.write(AppExit::error());
+    }
+}

@@ -303,25 +303,33 @@ pub fn populate(
     }
 }
 
+/// Reused buffers of [`steer`], so steering allocates nothing per frame once warm.
+#[derive(Default)]
+pub struct SteerScratch {
+    state: Vec<(Vec2, Vec2)>,
+    grid: std::collections::HashMap<(i32, i32), Vec<usize>>,
+}
+
 /// New goals on arrival; desired heading towards the goal, pushed aside by close neighbours; a
 /// slightly slower cadence when someone is close ahead.
 pub fn steer(
     config: Res<CrowdConfig>,
     mut agents: Query<(&mut CrowdAgent, &mut Walker, &Transform)>,
+    mut scratch: Local<SteerScratch>,
 ) {
     const CELL: f32 = AVOID_RADIUS;
+    let SteerScratch { state, grid } = &mut *scratch;
     // Where each agent is and where it is heading (unit), for the neighbours' look-ahead.
-    let state: Vec<(Vec2, Vec2)> = agents
-        .iter()
-        .map(|(_, w, t)| {
-            (
-                Vec2::new(t.translation.x, t.translation.z),
-                Vec2::new(w.heading.sin(), w.heading.cos()),
-            )
-        })
-        .collect();
-    let mut grid: std::collections::HashMap<(i32, i32), Vec<usize>> =
-        std::collections::HashMap::new();
+    state.clear();
+    state.extend(agents.iter().map(|(_, w, t)| {
+        (
+            Vec2::new(t.translation.x, t.translation.z),
+            Vec2::new(w.heading.sin(), w.heading.cos()),
+        )
+    }));
+    for list in grid.values_mut() {
+        list.clear();
+    }
     let cell = |p: Vec2| ((p.x / CELL).floor() as i32, (p.y / CELL).floor() as i32);
     for (i, (p, _)) in state.iter().enumerate() {
         grid.entry(cell(*p)).or_default().push(i);

@@ -244,12 +244,11 @@ fn walk_for(
 pub fn populate(
     mut commands: Commands,
     config: Res<CrowdConfig>,
-    clip: Option<Res<crate::ecs::AgeWalkClip>>,
-    clips: Res<Assets<crate::ecs::BaseClip>>,
+    clip: crate::ecs::SharedClip,
     mut agents: Query<(Entity, &mut CrowdAgent, &mut AgeWalk)>,
     mut last: Local<Option<CrowdConfig>>,
 ) {
-    let model = clip.and_then(|c| clips.get(&c.0)).map(|b| &b.age_model);
+    let model = clip.get().map(|b| &b.age_model);
     if config.posture_mix.is_some() && model.is_none() {
         return; // the posture override needs the clip's age model: wait for it
     }

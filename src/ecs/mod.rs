@@ -26,6 +26,7 @@ pub use asset::{BaseClip, BaseClipError, BaseClipLoader};
 pub use components::{AgeSpec, AgeWalk, Walker, WalkerPose};
 pub use plugin::{
     AgeWalkClip, AgeWalkPlugin, AgeWalkSettings, AgeWalkSystems, AgeWalkTiming, ClipLoadStatus,
+    SharedClip,
 };
 
 /// A headless app ready to walk agents: `MinimalPlugins`, `TransformPlugin`, `AssetPlugin` and

@@ -31,6 +31,26 @@ pub enum AgeWalkSystems {
 #[derive(Resource, Clone, Debug)]
 pub struct AgeWalkClip(pub Handle<BaseClip>);
 
+/// The shared clip as a system parameter: the [`AgeWalkClip`] handle (if set) and the asset
+/// (once loaded).
+#[derive(bevy::ecs::system::SystemParam)]
+pub struct SharedClip<'w> {
+    clip: Option<Res<'w, AgeWalkClip>>,
+    clips: Res<'w, Assets<BaseClip>>,
+}
+
+impl SharedClip<'_> {
+    /// The clip every agent walks, once it is loaded.
+    pub fn get(&self) -> Option<&BaseClip> {
+        self.clip.as_ref().and_then(|c| self.clips.get(&c.0))
+    }
+
+    /// The handle of the shared clip, if one is set.
+    pub fn handle(&self) -> Option<&Handle<BaseClip>> {
+        self.clip.as_ref().map(|c| &c.0)
+    }
+}
+
 /// Global settings of the walkers.
 #[derive(Resource, Clone, Debug, PartialEq)]
 pub struct AgeWalkSettings {

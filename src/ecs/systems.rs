@@ -5,9 +5,8 @@
 use bevy::prelude::*;
 use glam::Quat;
 
-use super::asset::BaseClip;
 use super::components::{AgeWalk, Walker, WalkerPose};
-use super::plugin::{AgeWalkClip, AgeWalkSettings, ClipLoadStatus};
+use super::plugin::{AgeWalkSettings, ClipLoadStatus};
 use crate::age::{AgeParams, PostureType};
 use crate::locomotion::{FootLock, LockInput};
 use crate::motion::forward_kinematics;
@@ -42,13 +41,12 @@ pub fn blend_params(a: &AgeParams, b: &AgeParams, t: f32) -> AgeParams {
 
 /// Keeps the load status of the shared clip, logging a failure once with its file and line.
 pub fn track_clip_load(
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
+    clip: super::plugin::SharedClip,
     server: Res<AssetServer>,
     mut status: ResMut<ClipLoadStatus>,
 ) {
-    let Some(clip) = clip else { return };
-    let error = match server.get_load_state(&clip.0) {
+    let Some(handle) = clip.handle() else { return };
+    let error = match server.get_load_state(handle) {
         Some(bevy::asset::LoadState::Failed(e)) => Some(e.to_string()),
         _ => None,
     };
@@ -58,7 +56,7 @@ pub fn track_clip_load(
             error.as_deref().unwrap_or("")
         );
     }
-    let loaded = clips.contains(&clip.0);
+    let loaded = clip.get().is_some();
     if status.loaded != loaded || status.error != error {
         status.loaded = loaded;
         status.error = error;
@@ -68,12 +66,11 @@ pub fn track_clip_load(
 /// Turns each [`AgeWalk`] into target parameters (through the clip's age model for an age) and
 /// starts the blend towards them; the first time, the agent starts with them.
 pub fn resolve_params(
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
+    clip: super::plugin::SharedClip,
     settings: Res<AgeWalkSettings>,
     mut agents: Query<(Entity, &AgeWalk, &mut Walker)>,
 ) {
-    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+    let Some(base) = clip.get() else {
         return;
     };
     for (entity, walk, mut walker) in &mut agents {
@@ -105,12 +102,11 @@ pub fn resolve_params(
 /// the parameter blend, the turn towards the desired heading and the gait phase.
 pub fn advance_phase(
     time: Res<Time>,
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
+    clip: super::plugin::SharedClip,
     settings: Res<AgeWalkSettings>,
     mut agents: Query<&mut Walker>,
 ) {
-    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+    let Some(base) = clip.get() else {
         return;
     };
     let cycle = base.cycle().duration();
@@ -150,11 +146,10 @@ fn wrap_angle(a: f32) -> f32 {
 /// Samples the shared base cycle at each agent's phase (and the undeformed pose's forward
 /// kinematics, which gives the ground heights).
 pub fn sample_cycle(
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
+    clip: super::plugin::SharedClip,
     mut agents: Query<(&Walker, &mut WalkerPose)>,
 ) {
-    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+    let Some(base) = clip.get() else {
         return;
     };
     let cycle = base.cycle();
@@ -169,12 +164,8 @@ pub fn sample_cycle(
 }
 
 /// Deforms each sampled pose by the agent's current parameters.
-pub fn deform_pose(
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
-    mut agents: Query<(&Walker, &mut WalkerPose)>,
-) {
-    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+pub fn deform_pose(clip: super::plugin::SharedClip, mut agents: Query<(&Walker, &mut WalkerPose)>) {
+    let Some(base) = clip.get() else {
         return;
     };
     let generator = &base.generator;
@@ -195,11 +186,10 @@ pub fn deform_pose(
 
 /// Forward kinematics of each deformed pose, in the agent's model space.
 pub fn pose_kinematics(
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
+    clip: super::plugin::SharedClip,
     mut agents: Query<(&Walker, &mut WalkerPose)>,
 ) {
-    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+    let Some(base) = clip.get() else {
         return;
     };
     let skel = base.cycle().skeleton();
@@ -217,12 +207,11 @@ pub fn pose_kinematics(
 /// first frame places the agent's pelvis over its [`Transform`]'s position, on the ground at the
 /// transform's height.
 pub fn stance_lock(
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
+    clip: super::plugin::SharedClip,
     settings: Res<AgeWalkSettings>,
     mut agents: Query<(&AgeWalk, &mut Walker, &mut WalkerPose, &Transform)>,
 ) {
-    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+    let Some(base) = clip.get() else {
         return;
     };
     let generator = &base.generator;
@@ -294,11 +283,10 @@ pub fn stance_lock(
 /// Writes each agent's joints into the world and its [`Transform`] (the pelvis's position,
 /// turned to the heading).
 pub fn write_transforms(
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
+    clip: super::plugin::SharedClip,
     mut agents: Query<(&mut Walker, &mut WalkerPose, &mut Transform)>,
 ) {
-    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+    let Some(base) = clip.get() else {
         return;
     };
     let pelvis = base.cycle().joints().pelvis;

@@ -11,7 +11,7 @@
 use bevy::prelude::*;
 
 use crate::crowd::{CrowdAgent, CrowdSystems};
-use crate::ecs::{AgeWalk, AgeWalkClip, AgeWalkSystems, BaseClip, WalkerPose};
+use crate::ecs::{AgeWalk, AgeWalkSystems, BaseClip, SharedClip, WalkerPose};
 use crate::motion::roles::{JointMap, Side};
 use crate::motion::skeleton::Skeleton;
 
@@ -147,15 +147,14 @@ pub struct DebugDraw {
 
 fn debug_draw(
     draw: Res<DebugDraw>,
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
+    clip: SharedClip,
     agents: Query<&WalkerPose>,
     mut gizmos: Gizmos,
 ) {
     if !draw.stance_markers && !draw.skeleton {
         return;
     }
-    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+    let Some(base) = clip.get() else {
         return;
     };
     let skel = base.cycle().skeleton();
@@ -233,19 +232,17 @@ fn setup_assets(
     });
 }
 
-fn prepare_bones(
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
-    mut assets: ResMut<MannequinAssets>,
-) {
-    let Some(clip) = clip else { return };
-    if assets.clip == Some(clip.0.id()) {
+fn prepare_bones(clip: crate::ecs::SharedClip, mut assets: ResMut<MannequinAssets>) {
+    let Some(id) = clip.handle().map(Handle::id) else {
+        return;
+    };
+    if assets.clip == Some(id) {
         return;
     }
-    if let Some(base) = clips.get(&clip.0) {
+    if let Some(base) = clip.get() {
         let cycle = base.cycle();
         assets.bones = bones(cycle.skeleton(), cycle.joints());
-        assets.clip = Some(clip.0.id());
+        assets.clip = Some(id);
     }
 }
 
@@ -309,12 +306,11 @@ fn recolour(
 
 fn pose_mannequins(
     assets: Res<MannequinAssets>,
-    clip: Option<Res<AgeWalkClip>>,
-    clips: Res<Assets<BaseClip>>,
+    clip: SharedClip,
     agents: Query<(&WalkerPose, &Transform, &Mannequin)>,
     mut bone_transforms: Query<&mut Transform, (With<MannequinBone>, Without<Mannequin>)>,
 ) {
-    let Some(base) = clip.and_then(|c| clips.get(&c.0)) else {
+    let Some(base) = clip.get() else {
         return;
     };
     let skel = base.cycle().skeleton();

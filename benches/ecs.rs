@@ -86,7 +86,7 @@ fn benches(c: &mut Criterion) {
     let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).unwrap();
     let mut g = c.benchmark_group("crowd_update");
     g.sample_size(20).measurement_time(Duration::from_secs(4));
-    for n in [1000, 5000, 10000] {
+    for n in [1000, 5000, 10000, 20000] {
         let mut app = crowd(&clip, n, false);
         g.bench_with_input(BenchmarkId::new("agewalk", n), &n, |b, _| {
             b.iter(|| app.update());

@@ -501,3 +501,70 @@ fn a_skeleton_with_bones_along_local_x_changes_the_same_way() {
         );
     }
 }
+
+/// The runtime path (prepared parameters, one pass into model space) gives the reference
+/// deformation's pose: every computed joint within 2 mm and 0.005 rad (0.3°) of `deform` +
+/// forward kinematics, for every posture type and random parameters and phases (the runtime's
+/// trigonometry-free slerp is within about 1e-3 rad for a reduction in 0..1 and a few times that
+/// when a negative reduction extrapolates); the fingers it skips sit on their hand.
+#[test]
+fn runtime_deformation_matches_the_reference() {
+    use agewalk::age::{DeformScratch, JointSet, ModelScratch, PreparedDeform};
+    use agewalk::motion::Pose;
+    let g = generator();
+    let (base, d) = (&g.base, &g.deformer);
+    let skel = base.skeleton();
+    let hands = [base.joints().left.hand, base.joints().right.hand];
+    let below_hand = |j: usize| hands.iter().any(|&h| h != j && skel.is_ancestor(h, j));
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let (mut sample, mut pose, mut scratch) =
+        (Pose::default(), Pose::default(), DeformScratch::default());
+    let (mut reference, mut fast) = (ModelPose::default(), ModelPose::default());
+    let (mut prepared, mut ms) = (PreparedDeform::default(), ModelScratch::default());
+    let (mut worst_p, mut worst_r) = (0.0f32, 0.0f32);
+    for case in 0..200 {
+        let params = AgeParams {
+            posture: [None, Some(PostureType::Extended), Some(PostureType::SShaped)]
+                .into_iter()
+                .chain([Some(PostureType::Flexed), Some(PostureType::HandOnKnee)])
+                .nth(case % 5)
+                .unwrap(),
+            curvature: next(),
+            stride_reduction: next() * 0.75 - 0.25,
+            arm_reduction: (case % 3 == 0).then(|| next()),
+            tempo: 0.5 + next(),
+        };
+        let phase = next();
+        base.sample(phase, &mut sample);
+        d.deform(base, &sample, &params, &mut pose, &mut scratch);
+        forward_kinematics(skel, &pose, &mut reference);
+        d.prepare(&params, &mut prepared);
+        let set = if case % 2 == 0 {
+            JointSet::All
+        } else {
+            JointSet::NoFingers
+        };
+        d.deform_model(base, phase, &prepared, set, &mut ms, &mut fast);
+        for j in 0..skel.len() {
+            if set == JointSet::NoFingers && below_hand(j) {
+                let h = hands.into_iter().find(|&h| skel.is_ancestor(h, j)).unwrap();
+                assert_eq!(fast.positions[j], fast.positions[h]);
+                continue;
+            }
+            worst_p = worst_p.max((fast.positions[j] - reference.positions[j]).length());
+            worst_r = worst_r.max(agewalk::motion::rotation_angle(
+                fast.rotations[j],
+                reference.rotations[j],
+            ));
+        }
+    }
+    println!("runtime vs reference: {:.4} mm, {:.5} rad", worst_p * 1e3, worst_r);
+    assert!(worst_p < 2e-3, "positions differ by {worst_p} m");
+    assert!(worst_r < 5e-3, "rotations differ by {worst_r} rad");
+}

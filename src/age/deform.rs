@@ -14,8 +14,17 @@
 //! stay under the body), and the upper arms keep their direction in the world (hanging) or, for
 //! the hand-on-knee type, swing forward. Joints not named inherit their parent's pitch, which
 //! leaves their local rotation unchanged.
+//!
+//! Two implementations share these definitions. [`Deformer::deform`] is the reference: it writes
+//! the deformed local pose, converting every world pitch into a local rotation. The runtime path,
+//! [`Deformer::prepare`] once per parameter change and [`Deformer::deform_model`] per frame, uses
+//! that a world pitch composes onto the model rotation (`model'ⱼ = R(pitchⱼ) · modelⱼ`), so each
+//! joint's bend is one precomputed quaternion and the bend costs one multiply per joint inside
+//! the forward kinematics; it samples, scales and bends in one pass straight into model space.
+//! A test holds the two within 2 mm and 0.3° (`tests/age_walk.rs`); the gap is the runtime's
+//! trigonometry-free slerp.
 
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec3, Vec3A};
 
 use super::params::AgeParams;
 use super::posture::{PostureProfile, spread};
@@ -40,6 +49,96 @@ pub struct Deformer {
     spine_weights: Vec<(f32, f32)>,
     /// Parent per joint.
     parents: Vec<Option<usize>>,
+    /// Per joint, what the runtime path does with its sampled rotation.
+    scaling: Vec<Scaling>,
+    /// Per joint, which of the posture's pitch groups bends it (see [`PitchGroup`]).
+    pitch_group: Vec<u16>,
+    /// The pitch groups: 0 none, 1 pelvis tilt (−τ), 2 knee (+τ), 3 arm, then one per spine
+    /// joint and one per neck joint.
+    groups: usize,
+    /// Per joint: its local translation changes over the cycle (the root, position channels).
+    animated: Vec<bool>,
+    /// Constant local translations (the first frame's) of every joint.
+    offsets: Vec<Vec3A>,
+    /// Every joint, in order.
+    all: Vec<usize>,
+    /// Joints the runtime path computes without the fingers, in order; the others copy their
+    /// nearest computed ancestor (the hand).
+    computed: Vec<usize>,
+    /// Skipped joints with the computed ancestor they copy.
+    copied: Vec<(usize, usize)>,
+}
+
+/// How the runtime path treats a joint's sampled rotation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scaling {
+    Keep,
+    Leg,
+    Arm,
+}
+
+/// The first pitch group of the spine joints.
+const SPINE_GROUP: usize = 4;
+
+/// One parameter set made ready for [`Deformer::deform_model`]: the clamped parameters, the
+/// stride and arm factors and one model-space bend rotation per pitch group. Made by
+/// [`Deformer::prepare`] once per parameter change, not per frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PreparedDeform {
+    params: AgeParams,
+    keep_leg: f32,
+    keep_arm: f32,
+    bend: Vec<Quat>,
+    bent: bool,
+}
+
+impl PreparedDeform {
+    /// The (clamped) parameters this was prepared for.
+    pub fn params(&self) -> &AgeParams {
+        &self.params
+    }
+}
+
+/// Which joints [`Deformer::deform_model`] computes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum JointSet {
+    /// Every joint (exports, measurements).
+    #[default]
+    All,
+    /// All but the joints below the hands (fingers, thumbs): they take their hand's position
+    /// and rotation. For renderers that draw no fingers; about a fifth fewer joints on CMU data.
+    NoFingers,
+}
+
+/// Reusable buffers of [`Deformer::deform_model`]: one per thread, not per agent.
+#[derive(Clone, Debug, Default)]
+pub struct ModelScratch {
+    local: Vec<Quat>,
+    unbent: Vec<Quat>,
+}
+
+/// Rotation from `a` towards `b` by the fraction `t` of the angle between them: a normalised
+/// lerp with Kapoulkine's correction of the parameter ("faster quaternion interpolation", 2015),
+/// within about 1e-3 rad of a slerp for `t` in 0..1 (6e-3 at 120° and `t` = 1.25) at a fraction
+/// of its cost (no trigonometry).
+#[inline]
+pub fn fast_slerp(a: Quat, b: Quat, t: f32) -> Quat {
+    let ca = a.dot(b);
+    let d = ca.abs();
+    let ka = 1.0904 + d * (-3.2452 + d * (3.55645 - d * 1.43519));
+    let kb = 0.848013 + d * (-1.06021 + d * 0.215638);
+    let k = ka * (t - 0.5) * (t - 0.5) + kb;
+    let ot = t + t * (t - 0.5) * (t - 1.0) * k;
+    let b = if ca < 0.0 { -b } else { b };
+    Quat::from_vec4(glam::Vec4::from(a).lerp(glam::Vec4::from(b), ot)).normalize()
+}
+
+/// Normalised lerp with the sign aligned (neighbouring frames of a clip: a few degrees apart,
+/// where it equals a slerp to within 1e-5 rad).
+#[inline]
+fn nlerp(a: Quat, b: Quat, t: f32) -> Quat {
+    let b = if a.dot(b) < 0.0 { -b } else { b };
+    Quat::from_vec4(glam::Vec4::from(a).lerp(glam::Vec4::from(b), t)).normalize()
 }
 
 /// Reusable buffers of [`Deformer::deform`]; one per thread or agent.
@@ -104,6 +203,37 @@ impl Deformer {
             .collect();
         let spine_weights = spread(&segments, &heights);
 
+        let parents: Vec<Option<usize>> = skel.joints().iter().map(|j| j.parent).collect();
+        let mut scaling = vec![Scaling::Keep; nj];
+        for &j in &leg_joints {
+            scaling[j] = Scaling::Leg;
+        }
+        for &j in &arm_joints {
+            scaling[j] = Scaling::Arm;
+        }
+        let pitch_group = pitch_groups(&parents, joints);
+        let groups = SPINE_GROUP + joints.spine.len() + joints.neck.len();
+        let offsets: Vec<Vec3A> = base.translations(0).iter().map(|&t| t.into()).collect();
+        let animated = (0..nj)
+            .map(|j| (0..n).any(|f| base.translations(f)[j] != base.translations(0)[j]))
+            .collect();
+        // Joints below the hands (fingers, thumbs) are not computed: nothing draws them.
+        let hands = [joints.left.hand, joints.right.hand];
+        let mut copy_of = vec![None; nj];
+        for j in 0..nj {
+            if let Some(p) = parents[j] {
+                if hands.contains(&p) {
+                    copy_of[j] = Some(p);
+                } else if let Some(h) = copy_of[p] {
+                    copy_of[j] = Some(h);
+                }
+            }
+        }
+        let computed = (0..nj).filter(|&j| copy_of[j].is_none()).collect();
+        let copied = (0..nj)
+            .filter_map(|j| copy_of[j].map(|h| (j, h)))
+            .collect();
+
         Deformer {
             reference,
             root_mean,
@@ -111,7 +241,127 @@ impl Deformer {
             leg_joints,
             arm_joints,
             spine_weights,
-            parents: skel.joints().iter().map(|j| j.parent).collect(),
+            parents,
+            scaling,
+            pitch_group,
+            groups,
+            animated,
+            offsets,
+            all: (0..nj).collect(),
+            computed,
+            copied,
+        }
+    }
+
+    /// Makes `params` ready for [`Deformer::deform_model`] (clamped into range; the bend
+    /// rotations computed). Cheap, but meant to run only when the parameters change.
+    pub fn prepare(&self, params: &AgeParams, out: &mut PreparedDeform) {
+        let (p, _) = params.clamped();
+        let c = p.effective_curvature();
+        let profile = p.posture.map(PostureProfile::of).filter(|_| c > 0.0);
+        out.params = p;
+        out.keep_leg = 1.0 - p.stride_reduction;
+        let damping = profile.map_or(0.0, |pr| pr.arm_swing_damping * c);
+        out.keep_arm = (1.0 - p.arm()) * (1.0 - damping);
+        out.bend.clear();
+        out.bend.resize(self.groups, Quat::IDENTITY);
+        out.bent = false;
+        let Some(profile) = profile else { return };
+        let mut pitch = vec![0.0f32; self.groups];
+        let tau = (profile.pelvis_tilt_deg() * c).to_radians();
+        pitch[1] = -tau;
+        pitch[2] = tau;
+        pitch[3] = (profile.arm_forward_deg * c).to_radians();
+        let mut acc = -tau;
+        for (k, &(wl, wt)) in self.spine_weights.iter().enumerate() {
+            acc += c * (wl * profile.lumbar_deg + wt * profile.thoracic_deg).to_radians();
+            pitch[SPINE_GROUP + k] = acc;
+        }
+        let necks = self.groups - SPINE_GROUP - self.spine_weights.len();
+        for k in 0..necks {
+            pitch[SPINE_GROUP + self.spine_weights.len() + k] =
+                acc * (1.0 - (k as f32 + 1.0) / (necks as f32 + 1.0));
+        }
+        for (q, &a) in out.bend.iter_mut().zip(&pitch) {
+            *q = Quat::from_axis_angle(self.flexion_axis, a);
+        }
+        out.bent = true;
+    }
+
+    /// The runtime deformation: samples `base` at `phase`, scales the stride and arm swing,
+    /// bends the posture and writes the forward kinematics (in place, model space) into `out`,
+    /// in one pass. The same pose as [`Deformer::deform`] followed by
+    /// [`forward_kinematics`], to within 2 mm and 0.3°, but at a fraction of the cost: rotations are
+    /// interpolated without trigonometry and the bend is one multiply per joint. With
+    /// [`JointSet::NoFingers`] the joints below the hands are not computed: they take their
+    /// hand's position and rotation. Allocation-free once `out` and `scratch` have their sizes.
+    pub fn deform_model(
+        &self,
+        base: &BaseClip,
+        phase: f32,
+        prepared: &PreparedDeform,
+        joint_set: JointSet,
+        scratch: &mut ModelScratch,
+        out: &mut ModelPose,
+    ) {
+        let (computed, copied): (&[usize], &[(usize, usize)]) = match joint_set {
+            JointSet::All => (&self.all, &[]),
+            JointSet::NoFingers => (&self.computed, &self.copied),
+        };
+        let nj = self.parents.len();
+        let (f0, f1, w) = base.frame_pair(phase);
+        let (r0, r1) = (base.rotations(f0), base.rotations(f1));
+        scratch.local.resize(nj, Quat::IDENTITY);
+        scratch.unbent.resize(nj, Quat::IDENTITY);
+        out.positions.resize(nj, Vec3::ZERO);
+        out.rotations.resize(nj, Quat::IDENTITY);
+        let local = &mut scratch.local;
+        let unbent = &mut scratch.unbent;
+        for &j in computed {
+            let q = nlerp(r0[j], r1[j], w);
+            local[j] = match self.scaling[j] {
+                Scaling::Keep => q,
+                Scaling::Leg if prepared.keep_leg != 1.0 => {
+                    fast_slerp(self.reference[j], q, prepared.keep_leg)
+                }
+                Scaling::Arm if prepared.keep_arm != 1.0 => {
+                    fast_slerp(self.reference[j], q, prepared.keep_arm)
+                }
+                _ => q,
+            };
+        }
+        let (t0, t1) = (base.translations(f0), base.translations(f1));
+        let keep = prepared.keep_leg;
+        let rm = self.root_mean;
+        for &j in computed {
+            let mut t = if self.animated[j] {
+                Vec3A::from(t0[j].lerp(t1[j], w))
+            } else {
+                self.offsets[j]
+            };
+            let (u, pos) = match self.parents[j] {
+                None => {
+                    // The root's in-place sway shrinks with the stride.
+                    t.x = rm.x + (t.x - rm.x) * keep;
+                    t.z = rm.z + (t.z - rm.z) * keep;
+                    (local[j], t)
+                }
+                Some(p) => (
+                    unbent[p] * local[j],
+                    Vec3A::from(out.positions[p]) + out.rotations[p] * t,
+                ),
+            };
+            unbent[j] = u;
+            out.rotations[j] = if prepared.bent {
+                prepared.bend[usize::from(self.pitch_group[j])] * u
+            } else {
+                u
+            };
+            out.positions[j] = pos.into();
+        }
+        for &(j, h) in copied {
+            out.positions[j] = out.positions[h];
+            out.rotations[j] = out.rotations[h];
         }
     }
 
@@ -213,4 +463,33 @@ impl Deformer {
             }
         }
     }
+}
+
+/// The pitch group of each joint, assigned like [`Deformer::deform`] assigns pitches: the named
+/// joints get theirs, in the same order (a later role wins), and every other joint inherits its
+/// parent's.
+fn pitch_groups(parents: &[Option<usize>], joints: &crate::motion::JointMap) -> Vec<u16> {
+    const UNSET: u16 = u16::MAX;
+    let mut g = vec![UNSET; parents.len()];
+    g[joints.pelvis] = 1;
+    for (k, &j) in joints.spine.iter().enumerate() {
+        g[j] = (SPINE_GROUP + k) as u16;
+    }
+    for (k, &j) in joints.neck.iter().enumerate() {
+        g[j] = (SPINE_GROUP + joints.spine.len() + k) as u16;
+    }
+    g[joints.head] = 0;
+    for side in Side::BOTH {
+        let s = joints.side(side);
+        g[s.hip] = 1;
+        g[s.knee] = 2;
+        g[s.ankle] = 0;
+        g[s.upper_arm] = 3;
+    }
+    for j in 0..parents.len() {
+        if g[j] == UNSET {
+            g[j] = parents[j].map_or(0, |p| g[p]);
+        }
+    }
+    g
 }

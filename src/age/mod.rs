@@ -12,6 +12,6 @@ pub mod model;
 pub mod params;
 pub mod posture;
 
-pub use deform::{DeformScratch, Deformer};
+pub use deform::{DeformScratch, Deformer, JointSet, ModelScratch, PreparedDeform, fast_slerp};
 pub use model::{AgeModel, Sex};
 pub use params::{AgeParams, ParamError, PostureType};

@@ -3,10 +3,10 @@
 
 use bevy::prelude::*;
 
-use crate::age::{AgeParams, DeformScratch, Sex};
+use crate::age::{AgeParams, PreparedDeform, Sex};
 use crate::locomotion::FootLock;
 use crate::motion::contact::Support;
-use crate::motion::{ModelPose, Pose, Side};
+use crate::motion::{ModelPose, Side};
 
 /// An age in years, with the optional sex (speed norms) and seed (posture draw).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -125,6 +125,8 @@ pub struct Walker {
     pub(crate) started: bool,
     pub(crate) last_pelvis: Option<Vec3>,
     pub(crate) speed: f32,
+    pub(crate) prepared: PreparedDeform,
+    pub(crate) prepared_for: Option<AgeParams>,
 }
 
 impl Default for Walker {
@@ -145,6 +147,8 @@ impl Default for Walker {
             started: false,
             last_pelvis: None,
             speed: 0.0,
+            prepared: PreparedDeform::default(),
+            prepared_for: None,
         }
     }
 }
@@ -177,15 +181,11 @@ impl Walker {
     }
 }
 
-/// An agent's pose buffers (reused every frame, so nothing allocates) and its output: every
-/// joint's world position and rotation, and the world anchors of its planted feet.
+/// An agent's output (its buffers reused every frame, so nothing allocates): every joint's
+/// world position and rotation, and the world anchors of its planted feet. The intermediate
+/// poses live in per-thread scratch, not per agent.
 #[derive(Component, Clone, Debug, Default)]
 pub struct WalkerPose {
-    pub(crate) sample: Pose,
-    pub(crate) base_model: ModelPose,
-    pub(crate) pose: Pose,
-    pub(crate) model: ModelPose,
-    pub(crate) scratch: DeformScratch,
     pub(crate) ground: Option<f32>,
     /// Joints in the world (positions in metres, rotations), in skeleton order.
     pub world: ModelPose,

@@ -15,15 +15,12 @@ pub enum AgeWalkSystems {
     Resolve,
     /// Step the clock: time step, parameter blend, heading, gait phase.
     AdvancePhase,
-    /// Sample the shared base cycle at each agent's phase.
-    Sample,
-    /// Deform each pose by its agent's age parameters.
-    Deform,
-    /// Forward kinematics in each agent's model space.
-    Kinematics,
-    /// The world-space stance lock (or root motion with the lock off).
-    StanceLock,
-    /// Write joints to [`super::WalkerPose::world`] and the agent's [`Transform`].
+    /// One pass per agent: sample the shared base cycle at its phase, deform it by its age
+    /// parameters, forward kinematics, the world-space stance lock (or root motion with the lock
+    /// off), and the joints into [`super::WalkerPose::world`]. Fused so each agent's data is
+    /// touched once per frame (see `docs/PERFORMANCE.md`).
+    Animate,
+    /// Write each agent's [`Transform`] (pelvis position and heading) and measured speed.
     WriteTransforms,
 }
 
@@ -62,6 +59,10 @@ pub struct AgeWalkSettings {
     /// The longest time step taken in one frame (s); a longer frame (a hitch) slows the walk
     /// instead of teleporting it. Default 1/15.
     pub max_step_s: f32,
+    /// Compute the joints below the hands (fingers, thumbs). Off by default: the crowd's
+    /// mannequins draw none, and they are about a fifth of a CMU skeleton's joints; skipped
+    /// joints take their hand's position and rotation in [`super::WalkerPose::world`].
+    pub fingers: bool,
 }
 
 impl Default for AgeWalkSettings {
@@ -70,6 +71,7 @@ impl Default for AgeWalkSettings {
             lock: true,
             blend_s: 0.6,
             max_step_s: 1.0 / 15.0,
+            fingers: false,
         }
     }
 }
@@ -142,10 +144,7 @@ impl Plugin for AgeWalkPlugin {
                 (
                     AgeWalkSystems::Resolve,
                     AgeWalkSystems::AdvancePhase,
-                    AgeWalkSystems::Sample,
-                    AgeWalkSystems::Deform,
-                    AgeWalkSystems::Kinematics,
-                    AgeWalkSystems::StanceLock,
+                    AgeWalkSystems::Animate,
                     AgeWalkSystems::WriteTransforms,
                 )
                     .chain(),
@@ -157,10 +156,7 @@ impl Plugin for AgeWalkPlugin {
                         .chain()
                         .in_set(AgeWalkSystems::Resolve),
                     systems::advance_phase.in_set(AgeWalkSystems::AdvancePhase),
-                    systems::sample_cycle.in_set(AgeWalkSystems::Sample),
-                    systems::deform_pose.in_set(AgeWalkSystems::Deform),
-                    systems::pose_kinematics.in_set(AgeWalkSystems::Kinematics),
-                    systems::stance_lock.in_set(AgeWalkSystems::StanceLock),
+                    systems::animate.in_set(AgeWalkSystems::Animate),
                     systems::write_transforms.in_set(AgeWalkSystems::WriteTransforms),
                     timing_start.before(AgeWalkSystems::Resolve),
                     timing_end.after(AgeWalkSystems::WriteTransforms),

@@ -1,15 +1,17 @@
 //! The systems of [`super::AgeWalkPlugin`], in the order of [`super::AgeWalkSystems`]. Each is
-//! a parallel pass over the agents that touches only that agent's components, so results do not
-//! depend on thread scheduling.
+//! a parallel pass over the agents that touches only that agent's components (per-thread
+//! scratch buffers carry nothing from one agent to the next), so results do not depend on
+//! thread scheduling.
 
 use bevy::prelude::*;
-use glam::Quat;
+use bevy::utils::Parallel;
+use glam::{Quat, Vec3A};
 
 use super::components::{AgeWalk, Walker, WalkerPose};
 use super::plugin::{AgeWalkSettings, ClipLoadStatus};
-use crate::age::{AgeParams, PostureType};
+use crate::age::{AgeParams, JointSet, ModelScratch, PostureType};
 use crate::locomotion::{FootLock, LockInput};
-use crate::motion::forward_kinematics;
+use crate::motion::ModelPose;
 use crate::motion::roles::Side;
 
 fn lerp(a: f32, b: f32, t: f32) -> f32 {
@@ -143,72 +145,24 @@ fn wrap_angle(a: f32) -> f32 {
     (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
 }
 
-/// Samples the shared base cycle at each agent's phase (and the undeformed pose's forward
-/// kinematics, which gives the ground heights).
-pub fn sample_cycle(
-    clip: super::plugin::SharedClip,
-    mut agents: Query<(&Walker, &mut WalkerPose)>,
-) {
-    let Some(base) = clip.get() else {
-        return;
-    };
-    let cycle = base.cycle();
-    agents.par_iter_mut().for_each(|(w, mut p)| {
-        if w.resolved.is_none() {
-            return;
-        }
-        let p = &mut *p;
-        cycle.sample(w.phase, &mut p.sample);
-        forward_kinematics(cycle.skeleton(), &p.sample, &mut p.base_model);
-    });
+/// Per-thread buffers of [`animate`]: the frame's model pose and the deformation's scratch
+/// (one set per worker thread, not per agent).
+#[derive(Default)]
+pub struct AnimateScratch {
+    model: ModelPose,
+    deform: ModelScratch,
 }
 
-/// Deforms each sampled pose by the agent's current parameters.
-pub fn deform_pose(clip: super::plugin::SharedClip, mut agents: Query<(&Walker, &mut WalkerPose)>) {
-    let Some(base) = clip.get() else {
-        return;
-    };
-    let generator = &base.generator;
-    agents.par_iter_mut().for_each(|(w, mut p)| {
-        if w.resolved.is_none() {
-            return;
-        }
-        let p = &mut *p;
-        generator.deformer.deform(
-            &generator.base,
-            &p.sample,
-            &w.current,
-            &mut p.pose,
-            &mut p.scratch,
-        );
-    });
-}
-
-/// Forward kinematics of each deformed pose, in the agent's model space.
-pub fn pose_kinematics(
-    clip: super::plugin::SharedClip,
-    mut agents: Query<(&Walker, &mut WalkerPose)>,
-) {
-    let Some(base) = clip.get() else {
-        return;
-    };
-    let skel = base.cycle().skeleton();
-    agents.par_iter_mut().for_each(|(w, mut p)| {
-        if w.resolved.is_none() {
-            return;
-        }
-        let p = &mut *p;
-        forward_kinematics(skel, &p.pose, &mut p.model);
-    });
-}
-
-/// The world-space stance lock: the pivot foot stays where it was planted and the body goes
-/// where the feet put it (or, with the lock off, the clip's root motion carries the body). The
-/// first frame places the agent's pelvis over its [`Transform`]'s position, on the ground at the
-/// transform's height.
-pub fn stance_lock(
+/// One pass per agent, in parallel: sample the shared base cycle at the agent's phase, deform
+/// it by the agent's current parameters (prepared once per change), forward kinematics, the
+/// world-space stance lock (or root motion with the lock off) and the joints in the world
+/// ([`super::WalkerPose::world`]). The pivot foot stays where it was planted and the body goes
+/// where the feet put it; the first frame places the agent's pelvis over its [`Transform`]'s
+/// position, on the ground at the transform's height.
+pub fn animate(
     clip: super::plugin::SharedClip,
     settings: Res<AgeWalkSettings>,
+    scratch: Local<Parallel<AnimateScratch>>,
     mut agents: Query<(&AgeWalk, &mut Walker, &mut WalkerPose, &Transform)>,
 ) {
     let Some(base) = clip.get() else {
@@ -216,6 +170,7 @@ pub fn stance_lock(
     };
     let generator = &base.generator;
     let cycle = &generator.base;
+    let deformer = &generator.deformer;
     agents
         .par_iter_mut()
         .for_each(|(walk, mut w, mut p, transform)| {
@@ -224,67 +179,91 @@ pub fn stance_lock(
             }
             let w = &mut *w;
             let p = &mut *p;
-            let heading = Quat::from_rotation_y(w.heading);
-            let lock = w.lock.get_or_insert_with(|| {
-                let root = heading * p.model.positions[0];
-                FootLock::new(
-                    Vec3::new(
-                        transform.translation.x - root.x,
-                        0.0,
-                        transform.translation.z - root.z,
-                    ),
-                    heading,
-                )
-            });
-            if !w.started {
-                w.started = true;
+            if w.prepared_for != Some(w.current) {
+                deformer.prepare(&w.current, &mut w.prepared);
+                w.prepared_for = Some(w.current);
             }
-            lock.set_heading(heading);
-            let ground = *p.ground.get_or_insert(transform.translation.y);
-            let input = LockInput {
-                base: cycle,
-                flexion_axis: generator.deformer.flexion_axis(),
-                base_model: &p.base_model,
-                support: [
-                    cycle.support_at(Side::Left, w.phase),
-                    cycle.support_at(Side::Right, w.phase),
-                ],
-                support_speed: [
-                    cycle.support_speed_at(Side::Left, w.phase),
-                    cycle.support_speed_at(Side::Right, w.phase),
-                ],
-                dt: w.step,
-                travel_velocity: cycle.stride()
-                    * (1.0 - w.current.stride_reduction)
-                    * (w.current.tempo * w.tempo_scale)
-                    / cycle.duration(),
-                height_bias: ground - cycle.ground_y(),
-            };
-            if walk.in_place {
-                let still = LockInput {
-                    travel_velocity: Vec3::ZERO,
-                    ..input
+            scratch.scope(|s| {
+                let model = &mut s.model;
+                let joint_set = if settings.fingers {
+                    JointSet::All
+                } else {
+                    JointSet::NoFingers
                 };
-                lock.root_motion(&still, &p.model);
-                p.planted = [None, None];
-                p.pivot = None;
-            } else if walk.lock && settings.lock {
-                lock.apply(&input, &mut p.pose, &mut p.model);
-                p.planted = [lock.held(Side::Left), lock.held(Side::Right)];
-                p.pivot = lock.anchor().map(|(s, _)| s);
-            } else {
-                lock.root_motion(&input, &p.model);
-                p.planted = [None, None];
-                p.pivot = None;
-            }
+                deformer.deform_model(cycle, w.phase, &w.prepared, joint_set, &mut s.deform, model);
+                let heading = Quat::from_rotation_y(w.heading);
+                let lock = w.lock.get_or_insert_with(|| {
+                    let root = heading * model.positions[0];
+                    FootLock::new(
+                        Vec3::new(
+                            transform.translation.x - root.x,
+                            0.0,
+                            transform.translation.z - root.z,
+                        ),
+                        heading,
+                    )
+                });
+                w.started = true;
+                lock.set_heading(heading);
+                let ground = *p.ground.get_or_insert(transform.translation.y);
+                let params = w.prepared.params();
+                let input = LockInput {
+                    base: cycle,
+                    flexion_axis: deformer.flexion_axis(),
+                    base_heights: cycle.base_heights_at(w.phase),
+                    support: [
+                        cycle.support_at(Side::Left, w.phase),
+                        cycle.support_at(Side::Right, w.phase),
+                    ],
+                    support_speed: [
+                        cycle.support_speed_at(Side::Left, w.phase),
+                        cycle.support_speed_at(Side::Right, w.phase),
+                    ],
+                    dt: w.step,
+                    travel_velocity: cycle.stride()
+                        * (1.0 - params.stride_reduction)
+                        * (params.tempo * w.tempo_scale)
+                        / cycle.duration(),
+                    height_bias: ground - cycle.ground_y(),
+                };
+                if walk.in_place {
+                    let still = LockInput {
+                        travel_velocity: Vec3::ZERO,
+                        ..input
+                    };
+                    lock.root_motion(&still, model);
+                    p.planted = [None, None];
+                    p.pivot = None;
+                } else if walk.lock && settings.lock {
+                    lock.apply(&input, model);
+                    p.planted = [lock.held(Side::Left), lock.held(Side::Right)];
+                    p.pivot = lock.anchor().map(|(s, _)| s);
+                } else {
+                    lock.root_motion(&input, model);
+                    p.planted = [None, None];
+                    p.pivot = None;
+                }
+                // Into the world.
+                let n = model.positions.len();
+                let world = &mut p.world;
+                world.positions.resize(n, Vec3::ZERO);
+                world.rotations.resize(n, Quat::IDENTITY);
+                let offset = Vec3A::from(lock.offset());
+                for (out, &m) in world.positions.iter_mut().zip(&model.positions) {
+                    *out = (heading * Vec3A::from(m) + offset).into();
+                }
+                for (out, &m) in world.rotations.iter_mut().zip(&model.rotations) {
+                    *out = heading * m;
+                }
+            });
         });
 }
 
-/// Writes each agent's joints into the world and its [`Transform`] (the pelvis's position,
-/// turned to the heading).
+/// Writes each agent's [`Transform`] (the pelvis's position, turned to the heading) and its
+/// measured speed.
 pub fn write_transforms(
     clip: super::plugin::SharedClip,
-    mut agents: Query<(&mut Walker, &mut WalkerPose, &mut Transform)>,
+    mut agents: Query<(&mut Walker, &WalkerPose, &mut Transform)>,
 ) {
     let Some(base) = clip.get() else {
         return;
@@ -292,19 +271,13 @@ pub fn write_transforms(
     let pelvis = base.cycle().joints().pelvis;
     agents
         .par_iter_mut()
-        .for_each(|(mut w, mut p, mut transform)| {
+        .for_each(|(mut w, p, mut transform)| {
             let w = &mut *w;
             let Some(lock) = &w.lock else { return };
-            let p = &mut *p;
-            let n = p.model.positions.len();
-            p.world.positions.resize(n, Vec3::ZERO);
-            p.world.rotations.resize(n, Quat::IDENTITY);
             let heading = lock.heading();
-            for j in 0..n {
-                p.world.positions[j] = lock.to_world(p.model.positions[j]);
-                p.world.rotations[j] = heading * p.model.rotations[j];
-            }
-            let here = p.world.positions[pelvis];
+            let Some(&here) = p.world.positions.get(pelvis) else {
+                return;
+            };
             if let Some(last) = w.last_pelvis
                 && w.step > 0.0
             {

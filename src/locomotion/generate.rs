@@ -4,12 +4,12 @@
 use glam::{Quat, Vec3};
 
 use super::PivotSelector;
-use crate::age::{AgeParams, DeformScratch, Deformer};
+use crate::age::{AgeParams, Deformer, JointSet, ModelScratch, PreparedDeform};
 use crate::motion::clip::Clip;
 use crate::motion::contact::Support;
-use crate::motion::cycle::BaseClip;
+use crate::motion::cycle::{BaseClip, BaseHeights};
 use crate::motion::ik::two_bone_ik;
-use crate::motion::pose::{ModelPose, Pose, forward_kinematics};
+use crate::motion::pose::{ModelPose, Pose, local_pose_from_model};
 use crate::motion::roles::Side;
 
 /// A base clip with its deformer: everything needed to generate aged walks.
@@ -51,8 +51,9 @@ pub struct LockInput<'a> {
     pub base: &'a BaseClip,
     /// The deformer's flexion axis (the IK's fallback bending plane).
     pub flexion_axis: Vec3,
-    /// The undeformed base pose at this phase, model space (ground heights come from it).
-    pub base_model: &'a ModelPose,
+    /// The undeformed base pose's foot heights at this phase, model space
+    /// ([`BaseClip::base_heights_at`]): the ground heights the feet are held to.
+    pub base_heights: BaseHeights,
     /// Support of the left and right foot at this phase.
     pub support: [Option<Support>; 2],
     /// How fast each foot's support point moves in the source capture at this phase (m/s); see
@@ -155,20 +156,18 @@ impl FootLock {
     /// `model` must be the forward kinematics of the frame's pose.
     pub fn root_motion(&mut self, input: &LockInput, model: &ModelPose) {
         self.offset += horizontal(self.heading * input.travel_velocity) * input.dt;
-        let dy = input.base.lowest_foot_point(input.base_model) + input.height_bias
-            - input.base.lowest_foot_point(model);
+        let dy = input.base_heights.lowest + input.height_bias - input.base.lowest_foot_point(model);
         if dy.is_finite() {
             self.offset.y = dy;
         }
         self.release_all();
     }
 
-    /// Locks one frame. `pose` is the deformed pose in place (model space) and `model` its
-    /// forward kinematics; on return `pose` carries the IK holds and `model` still matches it.
+    /// Locks one frame. `model` is the deformed pose in place (model space, the forward
+    /// kinematics of the frame's pose); on return it carries the IK holds.
     /// World = `heading · model + offset`.
-    pub fn apply(&mut self, input: &LockInput, pose: &mut Pose, model: &mut ModelPose) {
+    pub fn apply(&mut self, input: &LockInput, model: &mut ModelPose) {
         let base = input.base;
-        let skel = base.skeleton();
         let before = self.selector.current();
         let (pivot, mut changed) = self.selector.update(input.support, input.support_speed);
         changed |= self.fresh;
@@ -223,13 +222,12 @@ impl FootLock {
                 let hp = self.heading * p + d;
                 self.offset.x = self.anchor.x - hp.x;
                 self.offset.z = self.anchor.z - hp.z;
-                let target_y =
-                    base.support_point(input.base_model, pv.side, pv.support).y + input.height_bias;
+                let target_y = input.base_heights.support(pv.side, pv.support) + input.height_bias;
                 self.offset.y = target_y - (p.y + d.y);
                 self.handover.1 += input.dt;
             }
             None => {
-                let dy = base.lowest_foot_point(input.base_model) + input.height_bias
+                let dy = input.base_heights.lowest + input.height_bias
                     - base.lowest_foot_point(model);
                 if dy.is_finite() {
                     self.offset.y = dy;
@@ -243,13 +241,11 @@ impl FootLock {
         let to_model = self.heading.inverse();
         for (i, side) in Side::BOTH.into_iter().enumerate() {
             let sj = base.joints().side(side);
-            let chain = [sj.hip, sj.knee, sj.ankle];
             let is_pivot = pivot.is_some_and(|p| p.side == side);
             let shift_model = match input.support[i] {
                 Some(s) => {
                     let w = self.to_world(base.support_point(model, side, s));
-                    let ground =
-                        base.support_point(input.base_model, side, s).y + input.height_bias;
+                    let ground = input.base_heights.support(side, s) + input.height_bias;
                     // Horizontal position held from the plant (a heel-to-toe switch keeps the
                     // hold's displacement, so nothing pops); height as in the base pose now.
                     let mut anchor = match self.held[i] {
@@ -278,7 +274,7 @@ impl FootLock {
                     // A swinging foot never goes lower than in the base pose.
                     let lift = [Support::Heel, Support::Toe]
                         .map(|s| {
-                            base.support_point(input.base_model, side, s).y + input.height_bias
+                            input.base_heights.support(side, s) + input.height_bias
                                 - (base.support_point(model, side, s).y + self.offset.y)
                         })
                         .into_iter()
@@ -289,8 +285,7 @@ impl FootLock {
             };
             if shift_model.length_squared() > 1e-12 && shift_model.is_finite() {
                 let target = model.positions[sj.ankle] + shift_model;
-                two_bone_ik(skel, pose, model, chain, target, input.flexion_axis);
-                forward_kinematics(skel, pose, model);
+                two_bone_ik(model, base.leg_chain(side), target, input.flexion_axis);
             }
         }
     }
@@ -304,30 +299,28 @@ pub fn generate_walk(
     params: &AgeParams,
     cycles: usize,
 ) -> Clip {
-    let (p, _) = params.clamped();
+    let mut prepared = PreparedDeform::default();
+    deformer.prepare(params, &mut prepared);
+    let p = *prepared.params();
     let skel = base.skeleton();
     let nj = skel.len();
     let dt = base.frame_time();
     let cycle_time = base.duration() / p.tempo;
     let frames = (cycles.max(1) as f32 * cycle_time / dt).round() as usize + 1;
 
-    let mut sample = Pose::default();
-    let mut pose = Pose::default();
-    let mut scratch = DeformScratch::default();
-    let mut base_model = ModelPose::for_skeleton(skel);
+    let mut pose = Pose::rest(skel);
+    let mut scratch = ModelScratch::default();
     let mut model = ModelPose::for_skeleton(skel);
     let mut lock = FootLock::new(Vec3::ZERO, Quat::IDENTITY);
     let mut rotations = Vec::with_capacity(frames * nj);
     let mut translations = Vec::with_capacity(frames * nj);
     for f in 0..frames {
         let phase = (f as f32 * dt / cycle_time).fract();
-        base.sample(phase, &mut sample);
-        forward_kinematics(skel, &sample, &mut base_model);
-        deformer.deform(base, &sample, &p, &mut pose, &mut scratch);
+        deformer.deform_model(base, phase, &prepared, JointSet::All, &mut scratch, &mut model);
         let input = LockInput {
             base,
             flexion_axis: deformer.flexion_axis(),
-            base_model: &base_model,
+            base_heights: base.base_heights_at(phase),
             support: [
                 base.support_at(Side::Left, phase),
                 base.support_at(Side::Right, phase),
@@ -340,8 +333,8 @@ pub fn generate_walk(
             travel_velocity: base.stride() * (1.0 - p.stride_reduction) / cycle_time,
             height_bias: 0.0,
         };
-        forward_kinematics(skel, &pose, &mut model);
-        lock.apply(&input, &mut pose, &mut model);
+        lock.apply(&input, &mut model);
+        local_pose_from_model(skel, &model, &mut pose);
         pose.translations[0] += lock.offset();
         rotations.extend_from_slice(&pose.rotations);
         translations.extend_from_slice(&pose.translations);

@@ -10,6 +10,7 @@ use glam::{Quat, Vec3};
 
 use super::clip::Clip;
 use super::contact::{self, ContactParams, Contacts, Support};
+use super::ik::LegChain;
 use super::pose::Pose;
 use super::roles::{JointMap, Side};
 use super::skeleton::Skeleton;
@@ -81,7 +82,49 @@ pub struct BaseClip {
     stance: [Vec<PhaseInterval>; 2],
     heel_local: [Vec3; 2],
     ground_y: f32,
+    base_heights: Vec<BaseHeights>,
+    legs: [LegChain; 2],
     source_start: usize,
+}
+
+/// Heights (model space, m) of the base pose's foot points at one phase: what the stance lock
+/// holds a deformed foot to. Tabulated per cycle frame so that an agent needs no forward
+/// kinematics of the undeformed pose ([`BaseClip::base_heights_at`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BaseHeights {
+    /// Per foot (left, right): the height of its heel and toe support points.
+    pub support: [[f32; 2]; 2],
+    /// The lowest point of either foot (heel, toe, tip).
+    pub lowest: f32,
+}
+
+impl BaseHeights {
+    /// The height of one foot's support point.
+    pub fn support(&self, side: Side, support: Support) -> f32 {
+        self.support[side_index(side)][usize::from(support == Support::Toe)]
+    }
+
+    /// The heights of a model pose of `base`'s skeleton.
+    pub fn of(base: &BaseClip, model: &super::pose::ModelPose) -> BaseHeights {
+        let s = |side, sup| base.support_point(model, side, sup).y;
+        BaseHeights {
+            support: [
+                [s(Side::Left, Support::Heel), s(Side::Left, Support::Toe)],
+                [s(Side::Right, Support::Heel), s(Side::Right, Support::Toe)],
+            ],
+            lowest: base.lowest_foot_point(model),
+        }
+    }
+
+    fn lerp(&self, other: &BaseHeights, w: f32) -> BaseHeights {
+        let l = |a: f32, b: f32| a + (b - a) * w;
+        let mut out = *self;
+        for (o, (a, b)) in out.support.iter_mut().zip(self.support.iter().zip(&other.support)) {
+            *o = [l(a[0], b[0]), l(a[1], b[1])];
+        }
+        out.lowest = l(self.lowest, other.lowest);
+        out
+    }
 }
 
 impl BaseClip {
@@ -187,17 +230,27 @@ impl BaseClip {
             stance,
             heel_local: [contacts.left.heel_local, contacts.right.heel_local],
             ground_y: 0.0,
+            base_heights: Vec::with_capacity(n),
+            legs: Side::BOTH.map(|side| {
+                let s = joints.side(side);
+                LegChain::new(clip.skeleton(), [s.hip, s.knee, s.ankle])
+            }),
             source_start: start + skip,
         };
         let mut pose = Pose::default();
         let mut model = super::pose::ModelPose::for_skeleton(&base.skeleton);
-        base.ground_y = (0..n)
+        let heights: Vec<BaseHeights> = (0..n)
             .map(|f| {
                 base.sample(f as f32 / n as f32, &mut pose);
                 super::pose::forward_kinematics(&base.skeleton, &pose, &mut model);
-                base.lowest_foot_point(&model)
+                BaseHeights::of(&base, &model)
             })
+            .collect();
+        base.ground_y = heights
+            .iter()
+            .map(|h| h.lowest)
             .fold(f32::INFINITY, f32::min);
+        base.base_heights = heights;
         base
     }
 
@@ -250,6 +303,27 @@ impl BaseClip {
     /// Height of the ground in the cycle's model space: the lowest foot point over the cycle (m).
     pub fn ground_y(&self) -> f32 {
         self.ground_y
+    }
+
+    /// The hip–knee–ankle chain of one leg (for [`super::ik::two_bone_ik`]).
+    pub fn leg_chain(&self, side: Side) -> &LegChain {
+        &self.legs[side_index(side)]
+    }
+
+    /// The base pose's foot heights at `phase` (wrapped into [0, 1)), interpolated between the
+    /// tabulated frames like [`BaseClip::sample`].
+    pub fn base_heights_at(&self, phase: f32) -> BaseHeights {
+        let (f0, f1, w) = self.frame_pair(phase);
+        self.base_heights[f0].lerp(&self.base_heights[f1], w)
+    }
+
+    /// The two frames around `phase` and the weight of the second.
+    pub fn frame_pair(&self, phase: f32) -> (usize, usize, f32) {
+        let x = phase.rem_euclid(1.0) * self.frames as f32;
+        let x = if x.is_finite() { x } else { 0.0 };
+        let f0 = (x as usize).min(self.frames - 1);
+        let f1 = (f0 + 1) % self.frames;
+        (f0, f1, (x - f0 as f32).clamp(0.0, 1.0))
     }
 
     /// The heel point of one foot in its ankle joint's frame (see
@@ -338,11 +412,7 @@ impl BaseClip {
     /// (slerp for rotations). `out` is resized only if it has the wrong size.
     pub fn sample(&self, phase: f32, out: &mut Pose) {
         let nj = self.skeleton.len();
-        let x = phase.rem_euclid(1.0) * self.frames as f32;
-        let x = if x.is_finite() { x } else { 0.0 };
-        let f0 = (x as usize).min(self.frames - 1);
-        let f1 = (f0 + 1) % self.frames;
-        let w = (x - f0 as f32).clamp(0.0, 1.0);
+        let (f0, f1, w) = self.frame_pair(phase);
         out.rotations.resize(nj, Quat::IDENTITY);
         out.translations.resize(nj, Vec3::ZERO);
         let (r0, r1) = (self.rotations(f0), self.rotations(f1));

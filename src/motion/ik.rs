@@ -3,21 +3,47 @@
 
 use glam::{DQuat, DVec3, Vec3};
 
-use super::pose::{ModelPose, Pose};
+use super::pose::ModelPose;
 use super::skeleton::Skeleton;
 
-/// Moves the `end` joint of the chain `root → mid → end` to `target` (model space) by turning
-/// `root` and `mid`, keeping the chain's bending plane and the end joint's rotation in model space
-/// (so a foot keeps its angle). `model` must be the forward kinematics of `pose`; only the local
-/// rotations of `pose` change. A target out of reach is approached as far as the bones allow.
-pub fn two_bone_ik(
-    skeleton: &Skeleton,
-    pose: &mut Pose,
-    model: &ModelPose,
-    [root, mid, end]: [usize; 3],
-    target: Vec3,
-    fallback_normal: Vec3,
-) {
+/// A hip–knee–ankle chain with the joints each part of the solve moves, found once per skeleton.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegChain {
+    /// The chain's root (hip), middle (knee) and end (ankle) joints.
+    pub joints: [usize; 3],
+    /// Joints under the root but not under the middle joint (turn with the thigh).
+    upper: Vec<usize>,
+    /// Joints under the middle joint but not under the end (turn with the shank).
+    lower: Vec<usize>,
+    /// Joints under the end (the foot's: they move with it, unturned).
+    below: Vec<usize>,
+}
+
+impl LegChain {
+    /// The chain `root → mid → end` of `skeleton` (each an ancestor of the next).
+    pub fn new(skeleton: &Skeleton, [root, mid, end]: [usize; 3]) -> LegChain {
+        let under = |a: usize, j: usize| a != j && skeleton.is_ancestor(a, j);
+        let n = skeleton.len();
+        LegChain {
+            joints: [root, mid, end],
+            upper: (0..n)
+                .filter(|&j| under(root, j) && j != mid && !under(mid, j))
+                .collect(),
+            lower: (0..n)
+                .filter(|&j| under(mid, j) && j != end && !under(end, j))
+                .collect(),
+            below: (0..n).filter(|&j| under(end, j)).collect(),
+        }
+    }
+}
+
+/// Moves the chain's end joint to `target` (model space) by turning the root and middle joints,
+/// keeping the chain's bending plane and the end joint's rotation in model space (so a foot keeps
+/// its angle). Works on the model pose directly: the thigh's and shank's joints are turned
+/// rigidly and the foot's joints carried, so no forward kinematics has to follow. A target out of
+/// reach is approached as far as the bones allow.
+pub fn two_bone_ik(model: &mut ModelPose, chain: &LegChain, target: Vec3, fallback_normal: Vec3) {
+    let [root, mid, end] = chain.joints;
     // In f64: near a straight knee the law of cosines loses a few tenths of a millimetre in f32.
     let (h, k, a) = (
         model.positions[root].as_dvec3(),
@@ -48,28 +74,34 @@ pub fn two_bone_ik(
     let r1 = DQuat::from_rotation_arc((k - h) / la, (k_new - h) / la);
     let shank = (r1 * ((a - k) / lb)).normalize();
     let r2 = DQuat::from_rotation_arc(shank, ((t_new - k_new) / lb).normalize());
-    let q = |j: usize| model.rotations[j].as_dquat();
-    let parent_rot = skeleton.parent(root).map_or(DQuat::IDENTITY, q);
-    let root_rot = (r1 * q(root)).normalize();
-    // Joints between root and mid (none for a leg) and between mid and end keep their locals.
-    let mid_parent_old = skeleton.parent(mid).map_or(DQuat::IDENTITY, q);
-    let mid_parent_new = (r1 * mid_parent_old).normalize();
-    let mid_rot = (r2 * r1 * q(mid)).normalize();
-    pose.rotations[root] = (parent_rot.inverse() * root_rot).normalize().as_quat();
-    pose.rotations[mid] = (mid_parent_new.inverse() * mid_rot).normalize().as_quat();
-    let end_parent_old = skeleton.parent(end).map_or(DQuat::IDENTITY, q);
-    let end_parent_new = if skeleton.parent(end) == Some(mid) {
-        mid_rot
-    } else {
-        (r2 * r1 * end_parent_old).normalize()
-    };
-    pose.rotations[end] = (end_parent_new.inverse() * q(end)).normalize().as_quat();
+    let r21 = (r2 * r1).normalize();
+    let (q1, q21) = (r1.as_quat(), r21.as_quat());
+    let turn = |q: &mut glam::Quat, r: glam::Quat| *q = (r * *q).normalize();
+    turn(&mut model.rotations[root], q1);
+    for &j in &chain.upper {
+        let p = model.positions[j].as_dvec3();
+        model.positions[j] = (h + r1 * (p - h)).as_vec3();
+        turn(&mut model.rotations[j], q1);
+    }
+    model.positions[mid] = k_new.as_vec3();
+    turn(&mut model.rotations[mid], q21);
+    for &j in &chain.lower {
+        let p = model.positions[j].as_dvec3();
+        model.positions[j] = (k_new + r21 * (p - k)).as_vec3();
+        turn(&mut model.rotations[j], q21);
+    }
+    let a_new = k_new + r21 * (a - k);
+    model.positions[end] = a_new.as_vec3();
+    let shift = (a_new - a).as_vec3();
+    for &j in &chain.below {
+        model.positions[j] += shift;
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::pose::forward_kinematics;
+    use crate::motion::pose::{Pose, forward_kinematics, local_pose_from_model};
     use crate::motion::skeleton::{Channels, Joint};
     use glam::Quat;
 
@@ -86,6 +118,7 @@ mod tests {
             j("hip", Some(0), Vec3::new(0.1, 0.0, 0.0)),
             j("knee", Some(1), Vec3::new(0.0, -0.45, 0.0)),
             j("ankle", Some(2), Vec3::new(0.0, -0.45, 0.0)),
+            j("toe", Some(3), Vec3::new(0.0, -0.05, 0.12)),
         ])
         .unwrap()
     }
@@ -101,8 +134,18 @@ mod tests {
         forward_kinematics(&s, &pose, &mut m);
         let foot_rot = m.rotations[3];
         let target = m.positions[3] + Vec3::new(0.05, 0.08, 0.1);
-        two_bone_ik(&s, &mut pose, &m.clone(), [1, 2, 3], target, Vec3::X);
-        forward_kinematics(&s, &pose, &mut m);
+        let chain = LegChain::new(&s, [1, 2, 3]);
+        two_bone_ik(&mut m, &chain, target, Vec3::X);
+        // The model pose stays a consistent pose of the skeleton: back to locals and forward
+        // again gives the same joints (the toe carried along with the foot).
+        let mut again = ModelPose::default();
+        let mut local = pose.clone();
+        local_pose_from_model(&s, &m, &mut local);
+        forward_kinematics(&s, &local, &mut again);
+        for j in 0..s.len() {
+            assert!((again.positions[j] - m.positions[j]).length() < 1e-5, "joint {j}");
+            assert!(again.rotations[j].dot(m.rotations[j]).abs() > 1.0 - 1e-6, "joint {j}");
+        }
         assert!(
             (m.positions[3] - target).length() < 1e-4,
             "{:?} vs {target:?}",
@@ -116,18 +159,11 @@ mod tests {
     #[test]
     fn out_of_reach_stretches_without_nan() {
         let s = leg();
-        let mut pose = Pose::rest(&s);
+        let pose = Pose::rest(&s);
         let mut m = ModelPose::default();
         forward_kinematics(&s, &pose, &mut m);
-        two_bone_ik(
-            &s,
-            &mut pose,
-            &m.clone(),
-            [1, 2, 3],
-            Vec3::new(0.1, -5.0, 0.0),
-            Vec3::X,
-        );
-        forward_kinematics(&s, &pose, &mut m);
+        let chain = LegChain::new(&s, [1, 2, 3]);
+        two_bone_ik(&mut m, &chain, Vec3::new(0.1, -5.0, 0.0), Vec3::X);
         assert!(m.is_finite());
         assert!(m.positions[3].y < 0.2);
     }

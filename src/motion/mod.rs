@@ -23,7 +23,7 @@ pub mod skeleton;
 pub mod units;
 
 pub use clip::Clip;
-pub use pose::{ModelPose, Pose, forward_kinematics, rotation_angle};
+pub use pose::{ModelPose, Pose, forward_kinematics, local_pose_from_model, rotation_angle};
 pub use roles::{JointMap, Role, RoleError, RoleOverrides, Side};
 pub use skeleton::Skeleton;
 pub use units::{Units, UnitsChoice};

@@ -133,6 +133,28 @@ pub fn forward_kinematics(skeleton: &Skeleton, pose: &Pose, out: &mut ModelPose)
     }
 }
 
+/// The inverse of [`forward_kinematics`]: the local rotations and translations that give the
+/// model pose `model` (whose bones must have the skeleton's lengths for the result to be a pose
+/// of it). `out` is resized if needed.
+pub fn local_pose_from_model(skeleton: &Skeleton, model: &ModelPose, out: &mut Pose) {
+    let n = skeleton.len();
+    out.rotations.resize(n, Quat::IDENTITY);
+    out.translations.resize(n, Vec3::ZERO);
+    for (i, joint) in skeleton.joints().iter().enumerate() {
+        match joint.parent {
+            None => {
+                out.rotations[i] = model.rotations[i];
+                out.translations[i] = model.positions[i];
+            }
+            Some(p) => {
+                let inv = model.rotations[p].inverse();
+                out.rotations[i] = (inv * model.rotations[i]).normalize();
+                out.translations[i] = inv * (model.positions[i] - model.positions[p]);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,46 @@
+//! A fixed crowd workload for profilers: N mixed-age agents (default 2000) on the shipped clip,
+//! W warm-up frames, then F measured frames (default 30) of the walkers' systems, headless.
+//!
+//! ```sh
+//! cargo build --release --no-default-features --example profile_crowd
+//! valgrind --tool=callgrind target/release/examples/profile_crowd 2000 30
+//! ```
+//!
+//! It prints the wall time per measured frame (for a quick look; the benchmarks are the figures).
+
+use agewalk::ecs::{AgeSpec, AgeWalk, BaseClip, Walker};
+use bevy::prelude::*;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1).map(|a| a.parse::<usize>());
+    let agents = args.next().transpose()?.unwrap_or(2000);
+    let frames = args.next().transpose()?.unwrap_or(30);
+    let warm = args.next().transpose()?.unwrap_or(10);
+    let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP))?;
+    let mut app = agewalk::ecs::headless_app(clip, 1.0 / 60.0);
+    for i in 0..agents {
+        let walk = AgeWalk::from_age_spec(AgeSpec {
+            years: 20.0 + (i * 37 % 76) as f32,
+            sex: None,
+            seed: Some(i as u64),
+        });
+        let pos = Vec3::new((i % 100) as f32 * 2.0, 0.0, (i / 100) as f32 * 2.0);
+        app.world_mut().spawn((
+            walk,
+            Walker::new(0.0, (i as f32 * 0.618).fract()),
+            Transform::from_translation(pos),
+        ));
+    }
+    app.finish();
+    app.cleanup();
+    for _ in 0..warm {
+        app.update();
+    }
+    let start = std::time::Instant::now();
+    for _ in 0..frames {
+        app.update();
+    }
+    let ms = start.elapsed().as_secs_f64() * 1000.0 / frames.max(1) as f64;
+    println!("{agents} agents: {ms:.3} ms per frame (mean of {frames})");
+    Ok(())
+}

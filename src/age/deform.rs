@@ -49,25 +49,39 @@ pub struct Deformer {
     spine_weights: Vec<(f32, f32)>,
     /// Parent per joint.
     parents: Vec<Option<usize>>,
-    /// Per joint, what the runtime path does with its sampled rotation.
-    scaling: Vec<Scaling>,
-    /// Per joint, which of the posture's pitch groups bends it (see [`PitchGroup`]).
-    pitch_group: Vec<u16>,
     /// The pitch groups: 0 none, 1 pelvis tilt (−τ), 2 knee (+τ), 3 arm, then one per spine
     /// joint and one per neck joint.
     groups: usize,
-    /// Per joint: its local translation changes over the cycle (the root, position channels).
-    animated: Vec<bool>,
-    /// Constant local translations (the first frame's) of every joint.
-    offsets: Vec<Vec3A>,
-    /// Every joint, in order.
-    all: Vec<usize>,
-    /// Joints the runtime path computes without the fingers, in order; the others copy their
-    /// nearest computed ancestor (the hand).
-    computed: Vec<usize>,
-    /// Skipped joints with the computed ancestor they copy.
+    /// The joints whose pitch group differs from their parent's, as (group, parent's group):
+    /// the only places the bend changes down the hierarchy.
+    edges: Vec<(u16, u16)>,
+    /// The runtime path's per-joint table for every joint, in order.
+    steps_all: Vec<JointStep>,
+    /// The same without the joints below the hands.
+    steps_drawn: Vec<JointStep>,
+    /// Joints left out of `steps_drawn` with the hand they copy.
     copied: Vec<(usize, usize)>,
 }
+
+/// One joint's constant data for [`Deformer::deform_model`], together so that one cache line
+/// serves the whole step.
+#[derive(Clone, Copy, Debug)]
+struct JointStep {
+    /// The scaling reference (mean local rotation).
+    reference: Quat,
+    /// The constant local translation (the first frame's).
+    offset: Vec3A,
+    joint: u32,
+    /// `u32::MAX` for the root.
+    parent: u32,
+    /// Index into [`PreparedDeform::delta`] + 1, 0 where the bend does not change here.
+    edge: u16,
+    scaling: Scaling,
+    /// The local translation changes over the cycle (the root, position channels).
+    animated: bool,
+}
+
+const NO_PARENT: u32 = u32::MAX;
 
 /// How the runtime path treats a joint's sampled rotation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -88,7 +102,8 @@ pub struct PreparedDeform {
     params: AgeParams,
     keep_leg: f32,
     keep_arm: f32,
-    bend: Vec<Quat>,
+    /// Per bend edge: the model-space turn a joint adds to its parent's bend.
+    delta: Vec<Quat>,
     bent: bool,
 }
 
@@ -110,12 +125,10 @@ pub enum JointSet {
     NoFingers,
 }
 
-/// Reusable buffers of [`Deformer::deform_model`]: one per thread, not per agent.
+/// Reusable buffers of [`Deformer::deform_model`]: one per thread, not per agent. (The
+/// one-pass path needs none at present; the type keeps the signature stable.)
 #[derive(Clone, Debug, Default)]
-pub struct ModelScratch {
-    local: Vec<Quat>,
-    unbent: Vec<Quat>,
-}
+pub struct ModelScratch {}
 
 /// Rotation from `a` towards `b` by the fraction `t` of the angle between them: a normalised
 /// lerp with Kapoulkine's correction of the parameter ("faster quaternion interpolation", 2015),
@@ -213,9 +226,27 @@ impl Deformer {
         }
         let pitch_group = pitch_groups(&parents, joints);
         let groups = SPINE_GROUP + joints.spine.len() + joints.neck.len();
-        let offsets: Vec<Vec3A> = base.translations(0).iter().map(|&t| t.into()).collect();
-        let animated = (0..nj)
-            .map(|j| (0..n).any(|f| base.translations(f)[j] != base.translations(0)[j]))
+        let mut edges = Vec::new();
+        let steps_all: Vec<JointStep> = (0..nj)
+            .map(|j| {
+                let g = pitch_group[j];
+                let gp = parents[j].map_or(0, |p| pitch_group[p]);
+                let edge = if g == gp {
+                    0
+                } else {
+                    edges.push((g, gp));
+                    edges.len() as u16
+                };
+                JointStep {
+                    reference: reference[j],
+                    offset: base.translations(0)[j].into(),
+                    joint: j as u32,
+                    parent: parents[j].map_or(NO_PARENT, |p| p as u32),
+                    edge,
+                    scaling: scaling[j],
+                    animated: (0..n).any(|f| base.translations(f)[j] != base.translations(0)[j]),
+                }
+            })
             .collect();
         // Joints below the hands (fingers, thumbs) are not computed: nothing draws them.
         let hands = [joints.left.hand, joints.right.hand];
@@ -229,7 +260,11 @@ impl Deformer {
                 }
             }
         }
-        let computed = (0..nj).filter(|&j| copy_of[j].is_none()).collect();
+        let steps_drawn = steps_all
+            .iter()
+            .filter(|s| copy_of[s.joint as usize].is_none())
+            .copied()
+            .collect();
         let copied = (0..nj)
             .filter_map(|j| copy_of[j].map(|h| (j, h)))
             .collect();
@@ -242,13 +277,10 @@ impl Deformer {
             arm_joints,
             spine_weights,
             parents,
-            scaling,
-            pitch_group,
             groups,
-            animated,
-            offsets,
-            all: (0..nj).collect(),
-            computed,
+            edges,
+            steps_all,
+            steps_drawn,
             copied,
         }
     }
@@ -263,8 +295,8 @@ impl Deformer {
         out.keep_leg = 1.0 - p.stride_reduction;
         let damping = profile.map_or(0.0, |pr| pr.arm_swing_damping * c);
         out.keep_arm = (1.0 - p.arm()) * (1.0 - damping);
-        out.bend.clear();
-        out.bend.resize(self.groups, Quat::IDENTITY);
+        out.delta.clear();
+        out.delta.resize(self.edges.len(), Quat::IDENTITY);
         out.bent = false;
         let Some(profile) = profile else { return };
         let mut pitch = vec![0.0f32; self.groups];
@@ -282,8 +314,9 @@ impl Deformer {
             pitch[SPINE_GROUP + self.spine_weights.len() + k] =
                 acc * (1.0 - (k as f32 + 1.0) / (necks as f32 + 1.0));
         }
-        for (q, &a) in out.bend.iter_mut().zip(&pitch) {
-            *q = Quat::from_axis_angle(self.flexion_axis, a);
+        for (q, &(g, gp)) in out.delta.iter_mut().zip(&self.edges) {
+            let turn = pitch[usize::from(g)] - pitch[usize::from(gp)];
+            *q = Quat::from_axis_angle(self.flexion_axis, turn);
         }
         out.bent = true;
     }
@@ -304,59 +337,50 @@ impl Deformer {
         scratch: &mut ModelScratch,
         out: &mut ModelPose,
     ) {
-        let (computed, copied): (&[usize], &[(usize, usize)]) = match joint_set {
-            JointSet::All => (&self.all, &[]),
-            JointSet::NoFingers => (&self.computed, &self.copied),
+        let (steps, copied): (&[JointStep], &[(usize, usize)]) = match joint_set {
+            JointSet::All => (&self.steps_all, &[]),
+            JointSet::NoFingers => (&self.steps_drawn, &self.copied),
         };
+        let _ = scratch;
         let nj = self.parents.len();
         let (f0, f1, w) = base.frame_pair(phase);
         let (r0, r1) = (base.rotations(f0), base.rotations(f1));
-        scratch.local.resize(nj, Quat::IDENTITY);
-        scratch.unbent.resize(nj, Quat::IDENTITY);
+        let (t0, t1) = (base.translations(f0), base.translations(f1));
         out.positions.resize(nj, Vec3::ZERO);
         out.rotations.resize(nj, Quat::IDENTITY);
-        let local = &mut scratch.local;
-        let unbent = &mut scratch.unbent;
-        for &j in computed {
-            let q = nlerp(r0[j], r1[j], w);
-            local[j] = match self.scaling[j] {
-                Scaling::Keep => q,
-                Scaling::Leg if prepared.keep_leg != 1.0 => {
-                    fast_slerp(self.reference[j], q, prepared.keep_leg)
-                }
-                Scaling::Arm if prepared.keep_arm != 1.0 => {
-                    fast_slerp(self.reference[j], q, prepared.keep_arm)
-                }
-                _ => q,
-            };
-        }
-        let (t0, t1) = (base.translations(f0), base.translations(f1));
-        let keep = prepared.keep_leg;
+        let (keep_leg, keep_arm) = (prepared.keep_leg, prepared.keep_arm);
         let rm = self.root_mean;
-        for &j in computed {
-            let mut t = if self.animated[j] {
+        for s in steps {
+            let j = s.joint as usize;
+            // Sample, then scale the swing about the neutral pose.
+            let mut q = nlerp(r0[j], r1[j], w);
+            match s.scaling {
+                Scaling::Leg if keep_leg != 1.0 => q = fast_slerp(s.reference, q, keep_leg),
+                Scaling::Arm if keep_arm != 1.0 => q = fast_slerp(s.reference, q, keep_arm),
+                _ => {}
+            }
+            let mut t = if s.animated {
                 Vec3A::from(t0[j].lerp(t1[j], w))
             } else {
-                self.offsets[j]
+                s.offset
             };
-            let (u, pos) = match self.parents[j] {
-                None => {
-                    // The root's in-place sway shrinks with the stride.
-                    t.x = rm.x + (t.x - rm.x) * keep;
-                    t.z = rm.z + (t.z - rm.z) * keep;
-                    (local[j], t)
-                }
-                Some(p) => (
-                    unbent[p] * local[j],
-                    Vec3A::from(out.positions[p]) + out.rotations[p] * t,
-                ),
-            };
-            unbent[j] = u;
-            out.rotations[j] = if prepared.bent {
-                prepared.bend[usize::from(self.pitch_group[j])] * u
+            // Forward kinematics, the bend composed where it changes: a joint's bent model
+            // rotation is its parent's bent rotation times its local one, turned by the
+            // difference of their pitches.
+            let (mut rot, pos) = if s.parent == NO_PARENT {
+                // The root's in-place sway shrinks with the stride.
+                t.x = rm.x + (t.x - rm.x) * keep_leg;
+                t.z = rm.z + (t.z - rm.z) * keep_leg;
+                (q, t)
             } else {
-                u
+                let p = s.parent as usize;
+                let pr = out.rotations[p];
+                (pr * q, Vec3A::from(out.positions[p]) + pr * t)
             };
+            if s.edge != 0 && prepared.bent {
+                rot = prepared.delta[usize::from(s.edge - 1)] * rot;
+            }
+            out.rotations[j] = rot;
             out.positions[j] = pos.into();
         }
         for &(j, h) in copied {

@@ -5,7 +5,7 @@
 
 use bevy::prelude::*;
 use bevy::utils::Parallel;
-use glam::{Quat, Vec3A};
+use glam::Quat;
 
 use super::components::{AgeWalk, Walker, WalkerPose};
 use super::plugin::{AgeWalkSettings, ClipLoadStatus};
@@ -248,9 +248,15 @@ pub fn animate(
                 let world = &mut p.world;
                 world.positions.resize(n, Vec3::ZERO);
                 world.rotations.resize(n, Quat::IDENTITY);
-                let offset = Vec3A::from(lock.offset());
+                // The heading is a turn about +Y: two multiply-adds per point.
+                let offset = lock.offset();
+                let (sin, cos) = w.heading.sin_cos();
                 for (out, &m) in world.positions.iter_mut().zip(&model.positions) {
-                    *out = (heading * Vec3A::from(m) + offset).into();
+                    *out = Vec3::new(
+                        cos * m.x + sin * m.z + offset.x,
+                        m.y + offset.y,
+                        cos * m.z - sin * m.x + offset.z,
+                    );
                 }
                 for (out, &m) in world.rotations.iter_mut().zip(&model.rotations) {
                     *out = heading * m;

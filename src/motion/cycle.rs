@@ -319,8 +319,7 @@ impl BaseClip {
 
     /// The two frames around `phase` and the weight of the second.
     pub fn frame_pair(&self, phase: f32) -> (usize, usize, f32) {
-        let x = phase.rem_euclid(1.0) * self.frames as f32;
-        let x = if x.is_finite() { x } else { 0.0 };
+        let x = wrap_phase(phase) * self.frames as f32;
         let f0 = (x as usize).min(self.frames - 1);
         let f1 = (f0 + 1) % self.frames;
         (f0, f1, (x - f0 as f32).clamp(0.0, 1.0))
@@ -378,7 +377,7 @@ impl BaseClip {
 
     /// The support of one foot at `phase` (wrapped into [0, 1)), `None` in swing.
     pub fn support_at(&self, side: Side, phase: f32) -> Option<Support> {
-        let f = ((phase.rem_euclid(1.0) * self.frames as f32) as usize).min(self.frames - 1);
+        let f = ((wrap_phase(phase) * self.frames as f32) as usize).min(self.frames - 1);
         self.support[side_index(side)][f]
     }
 
@@ -386,7 +385,7 @@ impl BaseClip {
     /// (m/s): near 0 for a well-planted foot, higher while a heel still skids after touch-down or
     /// a toe slips before lift-off. The lock lets the stiller foot carry the body.
     pub fn support_speed_at(&self, side: Side, phase: f32) -> f32 {
-        let f = ((phase.rem_euclid(1.0) * self.frames as f32) as usize).min(self.frames - 1);
+        let f = ((wrap_phase(phase) * self.frames as f32) as usize).min(self.frames - 1);
         self.support_speed[side_index(side)][f]
     }
 
@@ -444,6 +443,20 @@ impl BaseClip {
             translations,
         )
         .expect("a base clip holds finite samples of its skeleton")
+    }
+}
+
+/// `phase` wrapped into [0, 1) (0 for a non-finite phase); the common in-range case costs a
+/// comparison, not a floating-point remainder.
+#[inline]
+pub fn wrap_phase(phase: f32) -> f32 {
+    if (0.0..1.0).contains(&phase) {
+        phase
+    } else if phase.is_finite() {
+        let w = phase.rem_euclid(1.0);
+        if w < 1.0 { w } else { 0.0 }
+    } else {
+        0.0
     }
 }
 

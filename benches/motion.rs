@@ -3,9 +3,14 @@
 //! Each group has a baseline measured in the same run, so ratios survive a noisy machine:
 //! - `parse`: the full BVH reader against the floor of any text reader (splitting the text into
 //!   words and parsing every number as `f64`);
-//! - `fk`: forward kinematics of one frame against copying that frame's pose.
+//! - `fk`: forward kinematics of one frame against copying that frame's pose;
+//! - `pose_pipeline`: one agent's frame without Bevy (sample → deform → FK → stance lock →
+//!   world joints) per posture type (curvature 1, stride reduction 0.3), against the reference
+//!   deformation (`Deformer::deform` + forward kinematics, no lock) of the same poses;
+//! - `clip_load`: reading the shipped clip and cutting its base cycle (what a loaded clip needs
+//!   before the first agent walks), and the whole asset with its age-model calibration.
 //!
-//! Run with `cargo bench --bench motion`.
+//! Run with `cargo bench --no-default-features --bench motion`.
 
 #![allow(
     missing_docs,
@@ -14,8 +19,14 @@
 
 use std::hint::black_box;
 
-use agewalk::motion::{ModelPose, Pose, bvh, forward_kinematics};
-use criterion::{Criterion, criterion_group, criterion_main};
+use agewalk::age::{
+    AgeParams, DeformScratch, JointSet, ModelScratch, PostureType, PreparedDeform,
+};
+use agewalk::locomotion::{FootLock, LockInput, WalkGenerator};
+use agewalk::motion::cycle::{BaseClip, CycleParams};
+use agewalk::motion::{LoadOptions, ModelPose, Pose, Side, bvh, forward_kinematics};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use glam::{Quat, Vec3};
 
 fn parse(c: &mut Criterion) {
     let text = std::fs::read_to_string(agewalk::asset_path(agewalk::SHIPPED_CLIP)).unwrap();
@@ -63,5 +74,137 @@ fn fk(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, parse, fk);
+fn generator() -> WalkGenerator {
+    let walk = agewalk::motion::load_file(
+        agewalk::asset_path(agewalk::SHIPPED_CLIP),
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    WalkGenerator::new(BaseClip::from_walk(&walk.clip, &walk.joints, &CycleParams::default()).unwrap())
+}
+
+/// One agent's frame as the ECS runs it.
+struct Agent {
+    prepared: PreparedDeform,
+    lock: FootLock,
+    phase: f32,
+    model: ModelPose,
+    world: ModelPose,
+    scratch: ModelScratch,
+}
+
+impl Agent {
+    fn step(&mut self, g: &WalkGenerator, dt: f32) {
+        let (base, d) = (&g.base, &g.deformer);
+        self.phase = (self.phase + dt / base.duration()).fract();
+        let phase = self.phase;
+        d.deform_model(
+            base,
+            phase,
+            &self.prepared,
+            JointSet::NoFingers,
+            &mut self.scratch,
+            &mut self.model,
+        );
+        let p = self.prepared.params();
+        let input = LockInput {
+            base,
+            flexion_axis: d.flexion_axis(),
+            base_heights: base.base_heights_at(phase),
+            support: [
+                base.support_at(Side::Left, phase),
+                base.support_at(Side::Right, phase),
+            ],
+            support_speed: [
+                base.support_speed_at(Side::Left, phase),
+                base.support_speed_at(Side::Right, phase),
+            ],
+            dt,
+            travel_velocity: base.stride() * (1.0 - p.stride_reduction) / base.duration(),
+            height_bias: 0.0,
+        };
+        self.lock.apply(&input, &mut self.model);
+        let heading = self.lock.heading();
+        let n = self.model.positions.len();
+        self.world.positions.resize(n, Vec3::ZERO);
+        self.world.rotations.resize(n, Quat::IDENTITY);
+        for j in 0..n {
+            self.world.positions[j] = self.lock.to_world(self.model.positions[j]);
+            self.world.rotations[j] = heading * self.model.rotations[j];
+        }
+    }
+}
+
+fn pose_pipeline(c: &mut Criterion) {
+    let g = generator();
+    let mut group = c.benchmark_group("pose_pipeline");
+    let dt = 1.0 / 60.0;
+    let cases = [
+        ("upright", None),
+        ("extended", Some(PostureType::Extended)),
+        ("s_shaped", Some(PostureType::SShaped)),
+        ("flexed", Some(PostureType::Flexed)),
+        ("hand_on_knee", Some(PostureType::HandOnKnee)),
+    ];
+    for (name, posture) in cases {
+        let params = AgeParams {
+            posture,
+            curvature: if posture.is_some() { 1.0 } else { 0.0 },
+            stride_reduction: 0.3,
+            ..AgeParams::default()
+        };
+        let mut agent = Agent {
+            prepared: PreparedDeform::default(),
+            lock: FootLock::default(),
+            phase: 0.0,
+            model: ModelPose::default(),
+            world: ModelPose::default(),
+            scratch: ModelScratch::default(),
+        };
+        g.deformer.prepare(&params, &mut agent.prepared);
+        group.bench_function(BenchmarkId::new("agent_frame", name), |b| {
+            b.iter(|| {
+                agent.step(&g, dt);
+                black_box(&agent.world);
+            });
+        });
+        let (mut sample, mut pose, mut scratch, mut model) = (
+            Pose::default(),
+            Pose::default(),
+            DeformScratch::default(),
+            ModelPose::default(),
+        );
+        let mut phase = 0.0f32;
+        group.bench_function(BenchmarkId::new("reference_deform_fk", name), |b| {
+            b.iter(|| {
+                phase = (phase + dt / g.base.duration()).fract();
+                g.base.sample(phase, &mut sample);
+                g.deformer
+                    .deform(&g.base, &sample, &params, &mut pose, &mut scratch);
+                forward_kinematics(g.base.skeleton(), &pose, &mut model);
+                black_box(&model);
+            });
+        });
+    }
+    group.finish();
+}
+
+fn clip_load(c: &mut Criterion) {
+    let path = agewalk::asset_path(agewalk::SHIPPED_CLIP);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut g = c.benchmark_group("clip_load");
+    g.sample_size(20);
+    g.bench_function("parse_and_cycle_35_01", |b| {
+        b.iter(|| {
+            let walk = agewalk::motion::load_str(black_box(&text), &LoadOptions::default()).unwrap();
+            BaseClip::from_walk(&walk.clip, &walk.joints, &CycleParams::default()).unwrap()
+        });
+    });
+    g.bench_function("asset_with_age_model_35_01", |b| {
+        b.iter(|| agewalk::ecs::BaseClip::from_bytes(black_box(text.as_bytes()), &path).unwrap());
+    });
+    g.finish();
+}
+
+criterion_group!(benches, parse, fk, pose_pipeline, clip_load);
 criterion_main!(benches);

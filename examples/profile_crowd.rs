@@ -7,6 +7,7 @@
 //! ```
 //!
 //! It prints the wall time per measured frame (for a quick look; the benchmarks are the figures).
+//! `AGEWALK_THREADS=n` sets the compute pool's worker threads.
 
 use agewalk::ecs::{AgeSpec, AgeWalk, BaseClip, Walker};
 use bevy::prelude::*;
@@ -17,7 +18,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let frames = args.next().transpose()?.unwrap_or(30);
     let warm = args.next().transpose()?.unwrap_or(10);
     let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP))?;
-    let mut app = agewalk::ecs::headless_app(clip, 1.0 / 60.0);
+    let threads = std::env::var("AGEWALK_THREADS")
+        .ok()
+        .and_then(|t| t.parse().ok());
+    let mut app = agewalk::ecs::headless_app_with_threads(clip, 1.0 / 60.0, threads);
     for i in 0..agents {
         let walk = AgeWalk::from_age_spec(AgeSpec {
             years: 20.0 + (i * 37 % 76) as f32,

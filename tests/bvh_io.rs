@@ -476,20 +476,23 @@ fn errors_name_the_file_and_column() {
 
 #[test]
 fn lying_frame_count_does_not_allocate_it() {
-    // Under the frame limit but with only two lines: must fail fast, not reserve 10^6 frames × 2.
-    let limits = bvh::Limits {
-        max_frames: 1_000_000,
-        ..Default::default()
-    };
-    let text = SMALL.replacen("Frames: 2", "Frames: 999999", 1);
-    let e = bvh::parse_with_limits(&text, &limits).unwrap_err();
+    // Under every limit but with only two lines: must fail fast, not reserve the frames.
+    let text = SMALL.replacen("Frames: 2", "Frames: 9999", 1);
+    let e = bvh::parse(&text).unwrap_err();
     assert!(matches!(
         e.kind,
         K::TooFewFrames {
-            declared: 999_999,
+            declared: 9999,
             found: 2
         }
     ));
+    // Under the frame limit but far more samples than a file this short can hold.
+    let text = SMALL.replacen("Frames: 2", "Frames: 999999", 1);
+    let e = bvh::parse(&text).unwrap_err();
+    assert!(
+        matches!(e.kind, K::TooLarge { .. }) && e.to_string().contains("file of this size"),
+        "{e}"
+    );
     let tight = bvh::Limits {
         max_joints: 1,
         ..Default::default()
@@ -499,6 +502,28 @@ fn lying_frame_count_does_not_allocate_it() {
         matches!(e.kind, K::TooLarge { limit: 1, .. }) && e.line == 6,
         "{e}"
     );
+}
+
+#[test]
+fn channel_less_joints_cannot_multiply_memory() {
+    // A one-channel root over 1000 channel-less joints: 2 bytes of text per frame would be
+    // 28 kB of samples. Refused by size before anything is allocated, with the frames' line.
+    let mut text = String::from("HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n");
+    for i in 0..1000 {
+        text.push_str(&format!("JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 0\n}}\n"));
+    }
+    text.push_str("}\nMOTION\nFrames: 20000\nFrame Time: 0.01\n");
+    let frames_line = text.lines().count() - 1;
+    for _ in 0..20000 {
+        text.push_str("0\n");
+    }
+    let e = bvh::parse(&text).unwrap_err();
+    assert!(matches!(e.kind, K::TooLarge { .. }), "{e}");
+    assert_eq!(e.line, frames_line, "{e}");
+    // The same skeleton with a few frames is fine.
+    let short = text.replacen("Frames: 20000", "Frames: 3", 1);
+    let short = &short[..short.len() - 2 * 19997];
+    assert_eq!(bvh::parse(short).unwrap().frame_count(), 3);
 }
 
 #[test]

@@ -146,12 +146,21 @@ pub fn fast_slerp(a: Quat, b: Quat, t: f32) -> Quat {
     Quat::from_vec4(glam::Vec4::from(a).lerp(glam::Vec4::from(b), ot)).normalize()
 }
 
-/// Normalised lerp with the sign aligned (neighbouring frames of a clip: a few degrees apart,
-/// where it equals a slerp to within 1e-5 rad).
+/// Normalised lerp with the sign aligned, for neighbouring frames of a clip (a few degrees
+/// apart, where it equals a slerp to within 1e-5 rad). The lerp's length is then within 1e-3
+/// of 1, so one Newton step of `1/√x` about 1 normalises it to within 1e-6, without a square
+/// root or a division; farther apart (a jump in the capture) it falls back to the full
+/// normalisation.
 #[inline]
 fn nlerp(a: Quat, b: Quat, t: f32) -> Quat {
     let b = if a.dot(b) < 0.0 { -b } else { b };
-    Quat::from_vec4(glam::Vec4::from(a).lerp(glam::Vec4::from(b), t)).normalize()
+    let v = glam::Vec4::from(a).lerp(glam::Vec4::from(b), t);
+    let n2 = v.length_squared();
+    if (n2 - 1.0).abs() < 1e-3 {
+        Quat::from_vec4(v * (1.5 - 0.5 * n2))
+    } else {
+        Quat::from_vec4(v).normalize()
+    }
 }
 
 /// Reusable buffers of [`Deformer::deform`]; one per thread or agent.

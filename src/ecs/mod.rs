@@ -45,10 +45,32 @@ pub use plugin::{
 /// let head = app.world().get::<WalkerPose>(agent).unwrap().world.positions[16];
 /// ```
 pub fn headless_app(clip: BaseClip, step_s: f64) -> bevy::app::App {
+    headless_app_with_threads(clip, step_s, None)
+}
+
+/// As [`headless_app`], with `compute_threads` worker threads for the parallel systems (`None`:
+/// Bevy's default, which on a 2-core machine gives the compute pool 1 thread besides the
+/// I/O and async pools; the thread that runs the schedule helps too).
+pub fn headless_app_with_threads(
+    clip: BaseClip,
+    step_s: f64,
+    compute_threads: Option<usize>,
+) -> bevy::app::App {
+    use bevy::app::{TaskPoolOptions, TaskPoolPlugin, TaskPoolThreadAssignmentPolicy};
     use bevy::prelude::*;
+    let mut options = TaskPoolOptions::default();
+    if let Some(n) = compute_threads {
+        options.compute = TaskPoolThreadAssignmentPolicy {
+            min_threads: n.max(1),
+            max_threads: n.max(1),
+            ..options.compute
+        };
+    }
     let mut app = App::new();
     app.add_plugins((
-        MinimalPlugins,
+        MinimalPlugins.set(TaskPoolPlugin {
+            task_pool_options: options,
+        }),
         TransformPlugin,
         AssetPlugin::default(),
         AgeWalkPlugin::default(),

@@ -17,10 +17,13 @@ pub enum AgeWalkSystems {
     AdvancePhase,
     /// One pass per agent: sample the shared base cycle at its phase, deform it by its age
     /// parameters, forward kinematics, the world-space stance lock (or root motion with the lock
-    /// off), and the joints into [`super::WalkerPose::world`]. Fused so each agent's data is
-    /// touched once per frame (see `docs/PERFORMANCE.md`).
+    /// off), the joints into [`super::WalkerPose::world`] and the agent's [`Transform`] (pelvis
+    /// position and heading) and measured speed. Fused so each agent's data is touched once per
+    /// frame (see `docs/PERFORMANCE.md`).
     Animate,
-    /// Write each agent's [`Transform`] (pelvis position and heading) and measured speed.
+    /// After this set every agent's joints and [`Transform`] are written: read them from
+    /// systems placed [`after`](IntoScheduleConfigs::after) it. (It holds no system of its own
+    /// since the writes moved into [`AgeWalkSystems::Animate`].)
     WriteTransforms,
 }
 
@@ -157,7 +160,6 @@ impl Plugin for AgeWalkPlugin {
                         .in_set(AgeWalkSystems::Resolve),
                     systems::advance_phase.in_set(AgeWalkSystems::AdvancePhase),
                     systems::animate.in_set(AgeWalkSystems::Animate),
-                    systems::write_transforms.in_set(AgeWalkSystems::WriteTransforms),
                     timing_start.before(AgeWalkSystems::Resolve),
                     timing_end.after(AgeWalkSystems::WriteTransforms),
                 ),

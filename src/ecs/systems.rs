@@ -70,14 +70,19 @@ pub fn track_clip_load(
 pub fn resolve_params(
     clip: super::plugin::SharedClip,
     settings: Res<AgeWalkSettings>,
-    mut agents: Query<(Entity, &AgeWalk, &mut Walker)>,
+    mut agents: Query<(Entity, Ref<AgeWalk>, &mut Walker)>,
 ) {
     let Some(base) = clip.get() else {
         return;
     };
-    for (entity, walk, mut walker) in &mut agents {
+    agents.par_iter_mut().for_each(|(entity, walk, mut walker)| {
+        // Most frames change nothing: skip without touching the walker mutably.
+        if walker.resolved.is_some() && !walk.is_changed() {
+            return;
+        }
+        let walk = &*walk;
         if walker.resolved.as_ref() == Some(walk) {
-            continue;
+            return;
         }
         let wanted = match walk.age {
             Some(a) => base.age_model.params(a.years, a.sex, a.seed),
@@ -97,7 +102,7 @@ pub fn resolve_params(
         }
         walker.target = target;
         walker.resolved = Some(walk.clone());
-    }
+    });
 }
 
 /// Advances each agent's clock: the time step (capped, so a hitch slows rather than teleports),
@@ -156,14 +161,15 @@ pub struct AnimateScratch {
 /// One pass per agent, in parallel: sample the shared base cycle at the agent's phase, deform
 /// it by the agent's current parameters (prepared once per change), forward kinematics, the
 /// world-space stance lock (or root motion with the lock off) and the joints in the world
-/// ([`super::WalkerPose::world`]). The pivot foot stays where it was planted and the body goes
-/// where the feet put it; the first frame places the agent's pelvis over its [`Transform`]'s
-/// position, on the ground at the transform's height.
+/// ([`super::WalkerPose::world`]), then the agent's [`Transform`] (the pelvis's position,
+/// turned to the heading) and its measured speed. The pivot foot stays where it was planted and
+/// the body goes where the feet put it; the first frame places the agent's pelvis over its
+/// [`Transform`]'s position, on the ground at the transform's height.
 pub fn animate(
     clip: super::plugin::SharedClip,
     settings: Res<AgeWalkSettings>,
     scratch: Local<Parallel<AnimateScratch>>,
-    mut agents: Query<(&AgeWalk, &mut Walker, &mut WalkerPose, &Transform)>,
+    mut agents: Query<(&AgeWalk, &mut Walker, &mut WalkerPose, &mut Transform)>,
 ) {
     let Some(base) = clip.get() else {
         return;
@@ -171,9 +177,10 @@ pub fn animate(
     let generator = &base.generator;
     let cycle = &generator.base;
     let deformer = &generator.deformer;
+    let pelvis = cycle.joints().pelvis;
     agents
         .par_iter_mut()
-        .for_each(|(walk, mut w, mut p, transform)| {
+        .for_each(|(walk, mut w, mut p, mut transform)| {
             if w.resolved.is_none() {
                 return;
             }
@@ -261,45 +268,25 @@ pub fn animate(
                 for (out, &m) in world.rotations.iter_mut().zip(&model.rotations) {
                     *out = heading * m;
                 }
+                // The agent's own transform and its speed over the ground.
+                let here = world.positions[pelvis];
+                if let Some(last) = w.last_pelvis
+                    && w.step > 0.0
+                {
+                    let v = Vec2::new(here.x - last.x, here.z - last.z).length() / w.step;
+                    let k = (w.step / 2.0).min(1.0);
+                    w.speed = if w.speed == 0.0 {
+                        v
+                    } else {
+                        w.speed + (v - w.speed) * k
+                    };
+                }
+                w.last_pelvis = Some(here);
+                let t = Transform::from_translation(here).with_rotation(heading);
+                if *transform != t {
+                    *transform = t;
+                }
             });
-        });
-}
-
-/// Writes each agent's [`Transform`] (the pelvis's position, turned to the heading) and its
-/// measured speed.
-pub fn write_transforms(
-    clip: super::plugin::SharedClip,
-    mut agents: Query<(&mut Walker, &WalkerPose, &mut Transform)>,
-) {
-    let Some(base) = clip.get() else {
-        return;
-    };
-    let pelvis = base.cycle().joints().pelvis;
-    agents
-        .par_iter_mut()
-        .for_each(|(mut w, p, mut transform)| {
-            let w = &mut *w;
-            let Some(lock) = &w.lock else { return };
-            let heading = lock.heading();
-            let Some(&here) = p.world.positions.get(pelvis) else {
-                return;
-            };
-            if let Some(last) = w.last_pelvis
-                && w.step > 0.0
-            {
-                let v = Vec2::new(here.x - last.x, here.z - last.z).length() / w.step;
-                let k = (w.step / 2.0).min(1.0);
-                w.speed = if w.speed == 0.0 {
-                    v
-                } else {
-                    w.speed + (v - w.speed) * k
-                };
-            }
-            w.last_pelvis = Some(here);
-            let t = Transform::from_translation(here).with_rotation(heading);
-            if *transform != t {
-                *transform = t;
-            }
         });
 }
 

@@ -283,7 +283,8 @@ impl FootLock {
                     shift
                 }
             };
-            if shift_model.length_squared() > 1e-12 && shift_model.is_finite() {
+            // Under a hundredth of a millimetre is left alone (invisible, and the IK's cost).
+            if shift_model.length_squared() > 1e-10 && shift_model.is_finite() {
                 let target = model.positions[sj.ankle] + shift_model;
                 two_bone_ik(model, base.leg_chain(side), target, input.flexion_axis);
             }

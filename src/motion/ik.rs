@@ -1,7 +1,7 @@
 //! Analytic two-bone inverse kinematics (hip–knee–ankle), used to hold a planted foot that the
 //! root cannot hold (the second foot in double support).
 
-use glam::{DQuat, DVec3, Vec3};
+use glam::{DVec3, Quat, Vec3};
 
 use super::pose::ModelPose;
 use super::skeleton::Skeleton;
@@ -35,6 +35,18 @@ impl LegChain {
             below: (0..n).filter(|&j| under(end, j)).collect(),
         }
     }
+}
+
+/// The shortest rotation from unit vector `from` to `to`. Unlike glam's `from_rotation_arc`,
+/// which returns the identity below about 7e-4 rad in `f32` (0.3 mm at the end of a 45 cm
+/// bone), it keeps tiny turns: the cross product is exact enough there.
+fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
+    let w = 1.0 + from.dot(to);
+    if w < 1e-6 {
+        return Quat::from_rotation_arc(from, to);
+    }
+    let c = from.cross(to);
+    Quat::from_xyzw(c.x, c.y, c.z, w).normalize()
 }
 
 /// Moves the chain's end joint to `target` (model space) by turning the root and middle joints,
@@ -71,28 +83,31 @@ pub fn two_bone_ik(model: &mut ModelPose, chain: &LegChain, target: Vec3, fallba
     let k_new = h + la * (dir * cos_hip + perp * sin_hip);
     let t_new = h + dir * d;
 
-    let r1 = DQuat::from_rotation_arc((k - h) / la, (k_new - h) / la);
-    let shank = (r1 * ((a - k) / lb)).normalize();
-    let r2 = DQuat::from_rotation_arc(shank, ((t_new - k_new) / lb).normalize());
-    let r21 = (r2 * r1).normalize();
-    let (q1, q21) = (r1.as_quat(), r21.as_quat());
-    let turn = |q: &mut glam::Quat, r: glam::Quat| *q = (r * *q).normalize();
-    turn(&mut model.rotations[root], q1);
+    // The new joint positions are settled (in f64); the turns that take the bones there are
+    // accurate enough in f32 (1e-7 rad: a fraction of a micrometre at the foot). Model
+    // rotations are rebuilt every frame, so the products need no renormalising.
+    let (h32, k32) = (h.as_vec3(), k.as_vec3());
+    let (kn32, tn32) = (k_new.as_vec3(), t_new.as_vec3());
+    let thigh = (k32 - h32).normalize();
+    let r1 = rotation_arc(thigh, (kn32 - h32).normalize());
+    let shank = (r1 * (a.as_vec3() - k32)).normalize();
+    let r2 = rotation_arc(shank, (tn32 - kn32).normalize());
+    let r21 = r2 * r1;
+    model.rotations[root] = r1 * model.rotations[root];
     for &j in &chain.upper {
-        let p = model.positions[j].as_dvec3();
-        model.positions[j] = (h + r1 * (p - h)).as_vec3();
-        turn(&mut model.rotations[j], q1);
+        model.positions[j] = h32 + r1 * (model.positions[j] - h32);
+        model.rotations[j] = r1 * model.rotations[j];
     }
-    model.positions[mid] = k_new.as_vec3();
-    turn(&mut model.rotations[mid], q21);
+    model.positions[mid] = kn32;
+    model.rotations[mid] = r21 * model.rotations[mid];
     for &j in &chain.lower {
-        let p = model.positions[j].as_dvec3();
-        model.positions[j] = (k_new + r21 * (p - k)).as_vec3();
-        turn(&mut model.rotations[j], q21);
+        model.positions[j] = kn32 + r21 * (model.positions[j] - k32);
+        model.rotations[j] = r21 * model.rotations[j];
     }
-    let a_new = k_new + r21 * (a - k);
-    model.positions[end] = a_new.as_vec3();
-    let shift = (a_new - a).as_vec3();
+    let a_old = model.positions[end];
+    let a_new = kn32 + r21 * (a_old - k32);
+    model.positions[end] = a_new;
+    let shift = a_new - a_old;
     for &j in &chain.below {
         model.positions[j] += shift;
     }
@@ -103,7 +118,6 @@ mod tests {
     use super::*;
     use crate::motion::pose::{Pose, forward_kinematics, local_pose_from_model};
     use crate::motion::skeleton::{Channels, Joint};
-    use glam::Quat;
 
     fn leg() -> Skeleton {
         let j = |name: &str, parent: Option<usize>, offset: Vec3| Joint {
@@ -154,6 +168,25 @@ mod tests {
         assert!(((m.positions[2] - m.positions[1]).length() - 0.45).abs() < 1e-5);
         assert!(((m.positions[3] - m.positions[2]).length() - 0.45).abs() < 1e-5);
         assert!(m.rotations[3].dot(foot_rot).abs() > 1.0 - 1e-6);
+    }
+
+    #[test]
+    fn reaches_a_target_a_tenth_of_a_millimetre_away() {
+        // Tiny corrections are the common case (a planted foot held each frame); a rotation arc
+        // that snaps small turns to zero would leave them undone.
+        let s = leg();
+        let mut pose = Pose::rest(&s);
+        pose.rotations[2] = Quat::from_rotation_x(-0.4);
+        let mut m = ModelPose::default();
+        forward_kinematics(&s, &pose, &mut m);
+        let chain = LegChain::new(&s, [1, 2, 3]);
+        for d in [Vec3::new(1e-4, 0.0, 0.0), Vec3::new(0.0, 5e-5, 5e-5)] {
+            let mut moved = m.clone();
+            let target = m.positions[3] + d;
+            two_bone_ik(&mut moved, &chain, target, Vec3::X);
+            let miss = (moved.positions[3] - target).length();
+            assert!(miss < 2e-6, "{d:?}: missed by {miss}");
+        }
     }
 
     #[test]

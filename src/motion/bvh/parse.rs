@@ -495,6 +495,19 @@ pub fn parse_with_limits(src: &str, limits: &Limits) -> Result<Clip, BvhError> {
         ));
     }
     let declared = declared as usize;
+    // Memory in proportion to the text: each sample (a joint in a frame, 28 bytes) needs at
+    // least one character of frame data unless most joints have no channels; a hierarchy of
+    // channel-less joints under a one-channel root would otherwise turn 2 bytes per frame into
+    // kilobytes.
+    let by_size = src.len().saturating_mul(2).saturating_add(1 << 16);
+    if declared.saturating_mul(n_joints) > by_size {
+        return Err(too_large(
+            frames_line,
+            "frames × joints for a file of this size (2 per byte)",
+            (declared as u64).saturating_mul(n_joints as u64),
+            by_size,
+        ));
+    }
     if declared.saturating_mul(n_joints) > limits.max_samples {
         return Err(too_large(
             frames_line,

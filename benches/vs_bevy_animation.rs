@@ -51,7 +51,8 @@ fn bevy_app(clip: &BaseClip, n: usize) -> App {
     let skel = cycle.skeleton();
     let mut app = App::new();
     app.add_plugins((
-        MinimalPlugins,
+        // The same task pools as agewalk's headless app: every core computes.
+        MinimalPlugins.set(agewalk::ecs::crowd_task_pools(None)),
         TransformPlugin,
         AssetPlugin::default(),
         bevy::animation::AnimationPlugin,

@@ -35,7 +35,8 @@ struct Label(String);
 fn main() -> AppExit {
     let args = Args::parse();
     let mut app = App::new();
-    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+    // Every core for the walkers' parallel systems (Bevy's default leaves one on 2 cores).
+    app.add_plugins(DefaultPlugins.set(agewalk::ecs::crowd_task_pools(None)).set(WindowPlugin {
         primary_window: Some(Window {
             title: "agewalk line-up".into(),
             resolution: (1280, 720).into(),

@@ -526,6 +526,36 @@ fn channel_less_joints_cannot_multiply_memory() {
     assert_eq!(bvh::parse(short).unwrap().frame_count(), 3);
 }
 
+/// The fuzzer's findings (`tests/data/fuzz/`, each a crash once) and its seeds: each file ends in
+/// a clip or an error, and a clip survives the writer: its text reads back with the same
+/// joints and frames.
+#[test]
+fn fuzz_findings_and_seeds_stay_fixed() {
+    let mut files: Vec<_> = ["tests/data/fuzz", "fuzz/seeds"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(agewalk::asset_path(d)).unwrap())
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(files.len() >= 8, "{files:?}");
+    for path in files {
+        let bytes = std::fs::read(&path).unwrap();
+        let Ok(clip) = bvh::parse_bytes(&bytes) else {
+            continue;
+        };
+        let again = bvh::parse(&bvh::write(&clip))
+            .unwrap_or_else(|e| panic!("{}: the written clip does not read back: {e}", path.display()));
+        assert_eq!(again.skeleton().len(), clip.skeleton().len(), "{}", path.display());
+        assert_eq!(again.frame_count(), clip.frame_count(), "{}", path.display());
+    }
+    // The first finding: a brace inside a joint name (`JOINT RightArm{ {`) was taken as part
+    // of the name, which the writer could not write back. Now it is an error at its line.
+    let e = bvh::parse("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\nJOINT b{ {\n")
+        .unwrap_err();
+    assert_eq!(e.line, 6, "{e}");
+    assert!(e.to_string().contains("without braces"), "{e}");
+}
+
 #[test]
 fn no_input_panics() {
     // Every prefix of a valid file, and many single-byte corruptions: an error or a clip, never

@@ -29,7 +29,29 @@ pub use plugin::{
     SharedClip,
 };
 
-/// A headless app ready to walk agents: `MinimalPlugins`, `TransformPlugin`, `AssetPlugin` and
+/// Bevy's task pools sized for a crowd: `compute_threads` (default: one per core) for the
+/// compute pool that runs the walkers' parallel systems. Bevy's own default gives the I/O and
+/// async pools a quarter of the cores each, at least one thread apiece, which on a 2-core
+/// machine leaves the compute pool a single thread: the crowd then runs on one core (20,000
+/// agents took 21 ms a frame instead of 11 ms here). Use it with `DefaultPlugins` too:
+/// `DefaultPlugins.set(agewalk::ecs::crowd_task_pools(None))`.
+pub fn crowd_task_pools(compute_threads: Option<usize>) -> bevy::app::TaskPoolPlugin {
+    use bevy::app::{TaskPoolOptions, TaskPoolPlugin, TaskPoolThreadAssignmentPolicy};
+    let n = compute_threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let mut options = TaskPoolOptions::default();
+    options.compute = TaskPoolThreadAssignmentPolicy {
+        min_threads: n,
+        max_threads: n,
+        ..options.compute
+    };
+    TaskPoolPlugin {
+        task_pool_options: options,
+    }
+}
+
+/// A headless app ready to walk agents: `MinimalPlugins` (with [`crowd_task_pools`]), `TransformPlugin`, `AssetPlugin` and
 /// [`AgeWalkPlugin`], a fixed time step of `step_s` seconds per `app.update()`, and `clip` as the
 /// shared [`AgeWalkClip`]. Spawn agents and call `update()`; the first update has a zero step.
 ///
@@ -49,28 +71,16 @@ pub fn headless_app(clip: BaseClip, step_s: f64) -> bevy::app::App {
 }
 
 /// As [`headless_app`], with `compute_threads` worker threads for the parallel systems (`None`:
-/// Bevy's default, which on a 2-core machine gives the compute pool 1 thread besides the
-/// I/O and async pools; the thread that runs the schedule helps too).
+/// one per core, see [`crowd_task_pools`]).
 pub fn headless_app_with_threads(
     clip: BaseClip,
     step_s: f64,
     compute_threads: Option<usize>,
 ) -> bevy::app::App {
-    use bevy::app::{TaskPoolOptions, TaskPoolPlugin, TaskPoolThreadAssignmentPolicy};
     use bevy::prelude::*;
-    let mut options = TaskPoolOptions::default();
-    if let Some(n) = compute_threads {
-        options.compute = TaskPoolThreadAssignmentPolicy {
-            min_threads: n.max(1),
-            max_threads: n.max(1),
-            ..options.compute
-        };
-    }
     let mut app = App::new();
     app.add_plugins((
-        MinimalPlugins.set(TaskPoolPlugin {
-            task_pool_options: options,
-        }),
+        MinimalPlugins.set(crowd_task_pools(compute_threads)),
         TransformPlugin,
         AssetPlugin::default(),
         AgeWalkPlugin::default(),

@@ -232,6 +232,17 @@ fn open_joint(
             },
         ));
     }
+    // Braces are structure: a name holding one could not be written back and read the same.
+    if name.contains(['{', '}']) {
+        return Err(err(
+            keyword.line,
+            Some(col),
+            K::Expected {
+                expected: format!("a joint name (without braces) after {}", keyword.text),
+                found: name.into(),
+            },
+        ));
+    }
     if let Some(&first) = names.get(name) {
         return Err(err(
             keyword.line,

@@ -526,15 +526,17 @@ fn channel_less_joints_cannot_multiply_memory() {
     assert_eq!(bvh::parse(short).unwrap().frame_count(), 3);
 }
 
-/// The fuzzer's findings (`tests/data/fuzz/`, each a crash once) and its seeds: each file ends in
+/// The fuzzer's findings (`tests/data/fuzz/`, each a crash once) and its seeds (`fuzz/seeds/`,
+/// the test files and the shipped clips): each file ends in
 /// a clip or an error, and a clip survives the writer: its text reads back with the same
 /// joints and frames.
 #[test]
 fn fuzz_findings_and_seeds_stay_fixed() {
-    let mut files: Vec<_> = ["tests/data/fuzz", "fuzz/seeds"]
+    let mut files: Vec<_> = ["tests/data/fuzz", "fuzz/seeds", "tests/data", "assets/mocap"]
         .iter()
         .flat_map(|d| std::fs::read_dir(agewalk::asset_path(d)).unwrap())
         .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "bvh"))
         .collect();
     files.sort();
     assert!(files.len() >= 8, "{files:?}");

@@ -19,9 +19,7 @@
 
 use std::hint::black_box;
 
-use agewalk::age::{
-    AgeParams, DeformScratch, JointSet, ModelScratch, PostureType, PreparedDeform,
-};
+use agewalk::age::{AgeParams, DeformScratch, JointSet, ModelScratch, PostureType, PreparedDeform};
 use agewalk::locomotion::{FootLock, LockInput, WalkGenerator};
 use agewalk::motion::cycle::{BaseClip, CycleParams};
 use agewalk::motion::{LoadOptions, ModelPose, Pose, Side, bvh, forward_kinematics};
@@ -80,7 +78,9 @@ fn generator() -> WalkGenerator {
         &LoadOptions::default(),
     )
     .unwrap();
-    WalkGenerator::new(BaseClip::from_walk(&walk.clip, &walk.joints, &CycleParams::default()).unwrap())
+    WalkGenerator::new(
+        BaseClip::from_walk(&walk.clip, &walk.joints, &CycleParams::default()).unwrap(),
+    )
 }
 
 /// One agent's frame as the ECS runs it.
@@ -196,7 +196,8 @@ fn clip_load(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("parse_and_cycle_35_01", |b| {
         b.iter(|| {
-            let walk = agewalk::motion::load_str(black_box(&text), &LoadOptions::default()).unwrap();
+            let walk =
+                agewalk::motion::load_str(black_box(&text), &LoadOptions::default()).unwrap();
             BaseClip::from_walk(&walk.clip, &walk.joints, &CycleParams::default()).unwrap()
         });
     });

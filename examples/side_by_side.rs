@@ -36,14 +36,18 @@ fn main() -> AppExit {
     let args = Args::parse();
     let mut app = App::new();
     // Every core for the walkers' parallel systems (Bevy's default leaves one on 2 cores).
-    app.add_plugins(DefaultPlugins.set(agewalk::ecs::crowd_task_pools(None)).set(WindowPlugin {
-        primary_window: Some(Window {
-            title: "agewalk line-up".into(),
-            resolution: (1280, 720).into(),
-            ..default()
-        }),
-        ..default()
-    }))
+    app.add_plugins(
+        DefaultPlugins
+            .set(agewalk::ecs::crowd_task_pools(None))
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "agewalk line-up".into(),
+                    resolution: (1280, 720).into(),
+                    ..default()
+                }),
+                ..default()
+            }),
+    )
     .insert_resource(WinitSettings::continuous())
     .insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
     .add_plugins((

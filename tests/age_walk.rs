@@ -530,11 +530,15 @@ fn runtime_deformation_matches_the_reference() {
     let (mut worst_p, mut worst_r) = (0.0f32, 0.0f32);
     for case in 0..200 {
         let params = AgeParams {
-            posture: [None, Some(PostureType::Extended), Some(PostureType::SShaped)]
-                .into_iter()
-                .chain([Some(PostureType::Flexed), Some(PostureType::HandOnKnee)])
-                .nth(case % 5)
-                .unwrap(),
+            posture: [
+                None,
+                Some(PostureType::Extended),
+                Some(PostureType::SShaped),
+            ]
+            .into_iter()
+            .chain([Some(PostureType::Flexed), Some(PostureType::HandOnKnee)])
+            .nth(case % 5)
+            .unwrap(),
             curvature: next(),
             stride_reduction: next() * 0.75 - 0.25,
             arm_reduction: (case % 3 == 0).then(|| next()),
@@ -564,7 +568,11 @@ fn runtime_deformation_matches_the_reference() {
             ));
         }
     }
-    println!("runtime vs reference: {:.4} mm, {:.5} rad", worst_p * 1e3, worst_r);
+    println!(
+        "runtime vs reference: {:.4} mm, {:.5} rad",
+        worst_p * 1e3,
+        worst_r
+    );
     assert!(worst_p < 2e-3, "positions differ by {worst_p} m");
     assert!(worst_r < 5e-3, "rotations differ by {worst_r} rad");
 }

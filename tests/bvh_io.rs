@@ -196,10 +196,10 @@ fn fails(text: &str) -> BvhError {
 fn malformed_inputs_give_typed_errors_with_lines() {
     // (description, text, expected line, check on the kind)
     type Check = fn(&K) -> bool;
-    let cases: Vec<(&str, String, usize, Check)> = vec![
-        ("empty file", String::new(), 1, |k| {
-            matches!(k, K::UnexpectedEof { .. })
-        }),
+    let cases: Vec<(&str, String, usize, Check)> =
+        vec![
+        ("empty file", String::new(), 0, |k| matches!(k, K::Empty)),
+        ("blank file", " \r\n\t\n".into(), 0, |k| matches!(k, K::Empty)),
         (
             "no HIERARCHY",
             SMALL.replacen("HIERARCHY", "HIERARCHIE", 1),
@@ -532,12 +532,17 @@ fn channel_less_joints_cannot_multiply_memory() {
 /// joints and frames.
 #[test]
 fn fuzz_findings_and_seeds_stay_fixed() {
-    let mut files: Vec<_> = ["tests/data/fuzz", "fuzz/seeds", "tests/data", "assets/mocap"]
-        .iter()
-        .flat_map(|d| std::fs::read_dir(agewalk::asset_path(d)).unwrap())
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "bvh"))
-        .collect();
+    let mut files: Vec<_> = [
+        "tests/data/fuzz",
+        "fuzz/seeds",
+        "tests/data",
+        "assets/mocap",
+    ]
+    .iter()
+    .flat_map(|d| std::fs::read_dir(agewalk::asset_path(d)).unwrap())
+    .map(|e| e.unwrap().path())
+    .filter(|p| p.extension().is_some_and(|x| x == "bvh"))
+    .collect();
     files.sort();
     assert!(files.len() >= 8, "{files:?}");
     for path in files {
@@ -545,10 +550,24 @@ fn fuzz_findings_and_seeds_stay_fixed() {
         let Ok(clip) = bvh::parse_bytes(&bytes) else {
             continue;
         };
-        let again = bvh::parse(&bvh::write(&clip))
-            .unwrap_or_else(|e| panic!("{}: the written clip does not read back: {e}", path.display()));
-        assert_eq!(again.skeleton().len(), clip.skeleton().len(), "{}", path.display());
-        assert_eq!(again.frame_count(), clip.frame_count(), "{}", path.display());
+        let again = bvh::parse(&bvh::write(&clip)).unwrap_or_else(|e| {
+            panic!(
+                "{}: the written clip does not read back: {e}",
+                path.display()
+            )
+        });
+        assert_eq!(
+            again.skeleton().len(),
+            clip.skeleton().len(),
+            "{}",
+            path.display()
+        );
+        assert_eq!(
+            again.frame_count(),
+            clip.frame_count(),
+            "{}",
+            path.display()
+        );
     }
     // The first finding: a brace inside a joint name (`JOINT RightArm{ {`) was taken as part
     // of the name, which the writer could not write back. Now it is an error at its line.

@@ -274,9 +274,7 @@ impl Deformer {
             .filter(|s| copy_of[s.joint as usize].is_none())
             .copied()
             .collect();
-        let copied = (0..nj)
-            .filter_map(|j| copy_of[j].map(|h| (j, h)))
-            .collect();
+        let copied = (0..nj).filter_map(|j| copy_of[j].map(|h| (j, h))).collect();
 
         Deformer {
             reference,

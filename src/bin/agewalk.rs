@@ -2,7 +2,14 @@
 //! - `agewalk info FILE.bvh`: joints, roles found, units detected, frames, fps, duration;
 //! - `agewalk analyze FILE.bvh [--json]`: gait figures (speed, stride, cadence, angles, skate);
 //! - `agewalk cycle FILE.bvh -o OUT.bvh [--cycles N]`: the extracted base cycle as BVH;
-//! - `agewalk age FILE.bvh -o OUT.bvh [--age Y] [--posture ...]`: the walk of an older person.
+//! - `agewalk age FILE.bvh -o OUT.bvh [--age Y] [--posture ...]`: the walk of an older person;
+//! - `agewalk soak [FILE.bvh] [--agents N] [--hours H | --minutes M]`: a long headless crowd run
+//!   that checks planted feet, bounds, accumulators and memory.
+//!
+//! Exit codes: 0 success; 2 bad input (a missing, empty, binary, malformed or non-walk file,
+//! bad parameters or arguments), with one line on stderr naming the file and the problem;
+//! 1 anything else (an output that cannot be written, a soak whose checks fail). Never a
+//! backtrace: an internal error prints one line too.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -74,6 +81,9 @@ enum Command {
     /// Write the walk of an older person: N cycles travelling forward, feet locked, in the input's
     /// skeleton, joint order, channel layout and units.
     Age(AgeArgs),
+    /// Walk a headless crowd for a long simulated time and check that planted feet hold,
+    /// positions stay finite and on the plaza, the phase does not drift and memory does not grow.
+    Soak(SoakArgs),
     /// Write the extracted base gait cycle as BVH (in metres).
     Cycle {
         #[command(flatten)]
@@ -85,6 +95,30 @@ enum Command {
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
         cycles: u32,
     },
+}
+
+#[derive(clap::Args)]
+struct SoakArgs {
+    /// A BVH walk (default: the shipped CMU walk).
+    file: Option<PathBuf>,
+    /// Number of agents.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    agents: u32,
+    /// Simulated hours.
+    #[arg(long, conflicts_with = "minutes")]
+    hours: Option<f64>,
+    /// Simulated minutes (default 60).
+    #[arg(long)]
+    minutes: Option<f64>,
+    /// Crowd seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Compute threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Largest planted-foot drift that passes, millimetres.
+    #[arg(long, default_value_t = 0.5)]
+    drift_mm: f32,
 }
 
 #[derive(clap::Args)]
@@ -126,24 +160,130 @@ struct AgeArgs {
     paper: bool,
 }
 
+/// Why a command failed, and its exit code.
+struct Failure {
+    code: u8,
+    message: String,
+}
+
+impl From<String> for Failure {
+    /// Bad input (exit code 2): the file, its contents, or the parameters.
+    fn from(message: String) -> Failure {
+        Failure { code: 2, message }
+    }
+}
+
+impl Failure {
+    /// Anything but bad input (exit code 1).
+    fn other(message: String) -> Failure {
+        Failure { code: 1, message }
+    }
+}
+
 fn main() -> ExitCode {
+    // A bug must not dump a backtrace on a user either: one line, then exit code 101.
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("agewalk: internal error (a bug; please report it with the input): {info}");
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Info(args) => info(&args),
-        Command::Analyze { clip, json } => analyze(&clip, json),
+        Command::Info(args) => info(&args).map_err(Failure::from),
+        Command::Analyze { clip, json } => analyze(&clip, json).map_err(Failure::from),
         Command::Cycle {
             clip,
             output,
             cycles,
         } => cycle(&clip, &output, cycles as usize),
         Command::Age(args) => age(&args),
+        Command::Soak(args) => soak(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("agewalk: {e}");
-            ExitCode::FAILURE
+            eprintln!("agewalk: {}", e.message);
+            ExitCode::from(e.code)
         }
+    }
+}
+
+fn soak(args: &SoakArgs) -> Result<(), Failure> {
+    use agewalk::crowd::CrowdConfig;
+    use agewalk::crowd::soak::{self, SoakConfig};
+    let path = args
+        .file
+        .clone()
+        .unwrap_or_else(|| agewalk::asset_path(agewalk::SHIPPED_CLIP));
+    let minutes = args
+        .hours
+        .map_or(args.minutes.unwrap_or(60.0), |h| h * 60.0);
+    if !(minutes.is_finite() && minutes > 0.0 && minutes <= 24.0 * 60.0 * 7.0) {
+        return Err(format!(
+            "the soak time must be more than 0 and at most a week, not {minutes} minutes"
+        )
+        .into());
+    }
+    let clip = agewalk::ecs::BaseClip::from_file(&path).map_err(|e| e.to_string())?;
+    let config = SoakConfig {
+        crowd: CrowdConfig {
+            agents: args.agents as usize,
+            seed: args.seed,
+            ..CrowdConfig::default()
+        },
+        seconds: minutes * 60.0,
+        threads: args.threads,
+        ..SoakConfig::default()
+    };
+    eprintln!(
+        "soak: {} agents, {minutes} simulated minutes on {}",
+        args.agents,
+        path.display()
+    );
+    let every = if minutes > 20.0 { 5 } else { 1 };
+    let report = soak::run(&clip, &config, |r| {
+        let minute = (r.simulated_s / 60.0).round() as u64;
+        if minute % every == 0 {
+            eprintln!(
+                "  {minute:>4} min  wall {:>7.1} s  drift {:.4} mm  phase error {:.1e}  rss {} kB",
+                r.wall_s,
+                r.worst_planted_drift_m * 1e3,
+                r.worst_phase_error,
+                r.rss_kb.1
+            );
+        }
+    });
+    println!(
+        "agents {}, frames {}, simulated {:.0} s, wall {:.1} s",
+        report.agents, report.frames, report.simulated_s, report.wall_s
+    );
+    println!(
+        "planted feet: worst drift {:.4} mm over {} planted agent-frames",
+        report.worst_planted_drift_m * 1e3,
+        report.planted_agent_frames
+    );
+    println!(
+        "bounds: furthest pelvis {:.2} m from the centre (plaza half-size {:.1} m), {} agent-frames outside, {} non-finite",
+        report.max_extent_m,
+        config.crowd.half_size,
+        report.out_of_bounds_agent_frames,
+        report.non_finite_agent_frames
+    );
+    println!(
+        "phase: worst difference from the f64 recomputation {:.2e} cycles",
+        report.worst_phase_error
+    );
+    println!(
+        "memory: resident {} kB after 1 s, {} kB at the end",
+        report.rss_kb.0, report.rss_kb.1
+    );
+    let problems = report.problems(args.drift_mm * 1e-3);
+    if problems.is_empty() {
+        println!("soak passed");
+        Ok(())
+    } else {
+        Err(Failure::other(format!(
+            "soak failed: {}",
+            problems.join("; ")
+        )))
     }
 }
 
@@ -261,13 +401,14 @@ fn analyze(args: &ClipArgs, json: bool) -> Result<(), String> {
     Ok(())
 }
 
-fn cycle(args: &ClipArgs, output: &std::path::Path, cycles: usize) -> Result<(), String> {
+fn cycle(args: &ClipArgs, output: &std::path::Path, cycles: usize) -> Result<(), Failure> {
     let path = args.path();
     let loaded = motion::load_file(&path, &args.options()?).map_err(|e| e.to_string())?;
     let base = BaseClip::from_walk(&loaded.clip, &loaded.joints, &CycleParams::default())
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let clip = base.to_clip(cycles);
-    std::fs::write(output, bvh::write(&clip)).map_err(|e| format!("{}: {e}", output.display()))?;
+    std::fs::write(output, bvh::write(&clip))
+        .map_err(|e| Failure::other(format!("{}: cannot write: {e}", output.display())))?;
     eprintln!(
         "wrote {}: {} cycle(s) of {} frames ({:.3} s, stride {:.3} m, from source frame {}), in metres",
         output.display(),
@@ -280,7 +421,7 @@ fn cycle(args: &ClipArgs, output: &std::path::Path, cycles: usize) -> Result<(),
     Ok(())
 }
 
-fn age(args: &AgeArgs) -> Result<(), String> {
+fn age(args: &AgeArgs) -> Result<(), Failure> {
     let path = args.clip.path();
     let loaded = motion::load_file(&path, &args.clip.options()?).map_err(|e| e.to_string())?;
     let base = BaseClip::from_walk(&loaded.clip, &loaded.joints, &CycleParams::default())
@@ -323,7 +464,7 @@ fn age(args: &AgeArgs) -> Result<(), String> {
     let mut clip = generator.generate(&params, args.cycles as usize);
     clip.scale(1.0 / loaded.units.metres_per_unit());
     std::fs::write(&args.output, bvh::write(&clip))
-        .map_err(|e| format!("{}: {e}", args.output.display()))?;
+        .map_err(|e| Failure::other(format!("{}: cannot write: {e}", args.output.display())))?;
     eprintln!(
         "wrote {}: {} cycle(s), posture {}, curvature {:.2}, stride reduction {:.3}, arm reduction {:.3}, tempo {:.2}, in {}",
         args.output.display(),

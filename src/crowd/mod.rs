@@ -15,6 +15,8 @@
 //! the gait's own: steering only sets the desired heading and nudges the tempo; the stance lock makes
 //! the travel.
 
+pub mod soak;
+
 use bevy::prelude::*;
 
 use crate::age::Sex;

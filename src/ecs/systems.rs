@@ -75,34 +75,36 @@ pub fn resolve_params(
     let Some(base) = clip.get() else {
         return;
     };
-    agents.par_iter_mut().for_each(|(entity, walk, mut walker)| {
-        // Most frames change nothing: skip without touching the walker mutably.
-        if walker.resolved.is_some() && !walk.is_changed() {
-            return;
-        }
-        let walk = &*walk;
-        if walker.resolved.as_ref() == Some(walk) {
-            return;
-        }
-        let wanted = match walk.age {
-            Some(a) => base.age_model.params(a.years, a.sex, a.seed),
-            None => walk.params,
-        };
-        let (target, notes) = wanted.clamped();
-        for n in notes {
-            warn!("agewalk: agent {entity}: {n}");
-        }
-        if walker.started && settings.blend_s > 0.0 {
-            walker.from = walker.current;
-            walker.blend = 0.0;
-        } else {
-            walker.from = target;
-            walker.current = target;
-            walker.blend = 1.0;
-        }
-        walker.target = target;
-        walker.resolved = Some(walk.clone());
-    });
+    agents
+        .par_iter_mut()
+        .for_each(|(entity, walk, mut walker)| {
+            // Most frames change nothing: skip without touching the walker mutably.
+            if walker.resolved.is_some() && !walk.is_changed() {
+                return;
+            }
+            let walk = &*walk;
+            if walker.resolved.as_ref() == Some(walk) {
+                return;
+            }
+            let wanted = match walk.age {
+                Some(a) => base.age_model.params(a.years, a.sex, a.seed),
+                None => walk.params,
+            };
+            let (target, notes) = wanted.clamped();
+            for n in notes {
+                warn!("agewalk: agent {entity}: {n}");
+            }
+            if walker.started && settings.blend_s > 0.0 {
+                walker.from = walker.current;
+                walker.blend = 0.0;
+            } else {
+                walker.from = target;
+                walker.current = target;
+                walker.blend = 1.0;
+            }
+            walker.target = target;
+            walker.resolved = Some(walk.clone());
+        });
 }
 
 /// Advances each agent's clock: the time step (capped, so a hitch slows rather than teleports),

@@ -156,7 +156,8 @@ impl FootLock {
     /// `model` must be the forward kinematics of the frame's pose.
     pub fn root_motion(&mut self, input: &LockInput, model: &ModelPose) {
         self.offset += horizontal(self.heading * input.travel_velocity) * input.dt;
-        let dy = input.base_heights.lowest + input.height_bias - input.base.lowest_foot_point(model);
+        let dy =
+            input.base_heights.lowest + input.height_bias - input.base.lowest_foot_point(model);
         if dy.is_finite() {
             self.offset.y = dy;
         }
@@ -227,8 +228,8 @@ impl FootLock {
                 self.handover.1 += input.dt;
             }
             None => {
-                let dy = input.base_heights.lowest + input.height_bias
-                    - base.lowest_foot_point(model);
+                let dy =
+                    input.base_heights.lowest + input.height_bias - base.lowest_foot_point(model);
                 if dy.is_finite() {
                     self.offset.y = dy;
                 }
@@ -317,7 +318,14 @@ pub fn generate_walk(
     let mut translations = Vec::with_capacity(frames * nj);
     for f in 0..frames {
         let phase = (f as f32 * dt / cycle_time).fract();
-        deformer.deform_model(base, phase, &prepared, JointSet::All, &mut scratch, &mut model);
+        deformer.deform_model(
+            base,
+            phase,
+            &prepared,
+            JointSet::All,
+            &mut scratch,
+            &mut model,
+        );
         let input = LockInput {
             base,
             flexion_axis: deformer.flexion_axis(),

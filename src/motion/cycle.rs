@@ -119,7 +119,11 @@ impl BaseHeights {
     fn lerp(&self, other: &BaseHeights, w: f32) -> BaseHeights {
         let l = |a: f32, b: f32| a + (b - a) * w;
         let mut out = *self;
-        for (o, (a, b)) in out.support.iter_mut().zip(self.support.iter().zip(&other.support)) {
+        for (o, (a, b)) in out
+            .support
+            .iter_mut()
+            .zip(self.support.iter().zip(&other.support))
+        {
             *o = [l(a[0], b[0]), l(a[1], b[1])];
         }
         out.lowest = l(self.lowest, other.lowest);

@@ -157,8 +157,14 @@ mod tests {
         local_pose_from_model(&s, &m, &mut local);
         forward_kinematics(&s, &local, &mut again);
         for j in 0..s.len() {
-            assert!((again.positions[j] - m.positions[j]).length() < 1e-5, "joint {j}");
-            assert!(again.rotations[j].dot(m.rotations[j]).abs() > 1.0 - 1e-6, "joint {j}");
+            assert!(
+                (again.positions[j] - m.positions[j]).length() < 1e-5,
+                "joint {j}"
+            );
+            assert!(
+                again.rotations[j].dot(m.rotations[j]).abs() > 1.0 - 1e-6,
+                "joint {j}"
+            );
         }
         assert!(
             (m.positions[3] - target).length() < 1e-4,

@@ -126,6 +126,9 @@ pub enum BvhErrorKind {
     /// Not valid UTF-8 text.
     #[error("the file is not text (invalid UTF-8)")]
     NotText,
+    /// Nothing but blanks (or nothing at all).
+    #[error("the file is empty: a BVH file starts with HIERARCHY")]
+    Empty,
     /// The file could not be read.
     #[error("cannot read the file: {0}")]
     Io(String),

@@ -485,6 +485,9 @@ pub fn parse(src: &str) -> Result<Clip, BvhError> {
 
 /// Parses BVH text into a [`Clip`] in the file's own units.
 pub fn parse_with_limits(src: &str, limits: &Limits) -> Result<Clip, BvhError> {
+    if src.trim_start_matches('\u{feff}').trim().is_empty() {
+        return Err(err(0, None, K::Empty));
+    }
     let mut cur = Cursor::new(src);
     let built = read_hierarchy(&mut cur, limits)?;
 

@@ -281,6 +281,33 @@ fn age_model_speed_follows_the_norms_at_constant_cadence() {
     assert!(old.speed_mps < 0.8 * young.speed_mps);
 }
 
+/// Stride reduction turns the feet towards their mean angle; the toes must still not go through
+/// the floor (they did by up to 16 mm at reduction 0.5 until the lock bent them up on contact;
+/// found by the property tests). Known limit: from reduction 0.7 (a shuffle, beyond what the
+/// age model uses) the ball of a just-planted foot still dips 2-14 mm under.
+#[test]
+fn reduced_strides_keep_toe_tips_above_the_floor() {
+    let g = generator();
+    for r in [0.25, 0.5, 0.6] {
+        let walk = g.generate(
+            &AgeParams {
+                stride_reduction: r,
+                ..AgeParams::default()
+            },
+            2,
+        );
+        let worst = contact::model_poses(&walk)
+            .iter()
+            .map(|m| g.base.ground_y() - g.base.lowest_foot_point(m))
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst < 0.001,
+            "reduction {r}: a foot {:.1} mm under the floor",
+            worst * 1e3
+        );
+    }
+}
+
 #[test]
 fn generated_walk_keeps_planted_feet_far_better_than_the_capture() {
     let walk = load_file(

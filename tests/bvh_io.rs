@@ -446,11 +446,13 @@ fn malformed_inputs_give_typed_errors_with_lines() {
         let e = fails(&text);
         assert!(check(&e.kind), "{what}: wrong kind {:?} ({e})", e.kind);
         assert_eq!(e.line, line, "{what}: wrong line in `{e}`");
-        // The message reads as file:line: problem.
-        assert!(
-            e.to_string().starts_with(&format!("<bvh>:{line}")),
-            "{what}: {e}"
-        );
+        // The message reads as file:line: problem (file: problem for the whole file).
+        let prefix = if line == 0 {
+            "<bvh>: ".to_string()
+        } else {
+            format!("<bvh>:{line}")
+        };
+        assert!(e.to_string().starts_with(&prefix), "{what}: {e}");
     }
 }
 

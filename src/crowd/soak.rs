@@ -7,8 +7,8 @@
 //!   planted at (the worst horizontal distance is reported);
 //! - **finite and in bounds**: every joint finite, every pelvis inside the plaza (plus a margin
 //!   for agents turning at its edge);
-//! - **no accumulator drift**: the gait phase, kept in `f32` and wrapped every frame, against a
-//!   fresh `f64` sum of the same per-frame advances (step × tempo / cycle);
+//! - **no accumulator drift**: the agent's `f32` gait phase against a fresh `f64` sum of the
+//!   same per-frame advances (step × tempo / cycle), kept here from the agent's first frame;
 //!
 //! and every simulated minute: the process's resident memory (Linux `/proc/self/statm`).
 
@@ -82,7 +82,7 @@ impl SoakReport {
     pub const BOUNDS_MARGIN_M: f32 = 3.0;
 
     /// Every check passed: planted feet within `drift_bound_m`, nothing non-finite or out of
-    /// bounds, the phase within `1e-3` cycles of its recomputation, and memory at the end at
+    /// bounds, the phase within `1e-6` cycles of its recomputation, and memory at the end at
     /// most 8 MiB above its value after the first second.
     pub fn problems(&self, drift_bound_m: f32) -> Vec<String> {
         let mut p = Vec::new();
@@ -108,7 +108,7 @@ impl SoakReport {
                 self.out_of_bounds_agent_frames, self.max_extent_m
             ));
         }
-        if !(self.worst_phase_error <= 1e-3) {
+        if !(self.worst_phase_error <= 1e-6) {
             p.push(format!(
                 "the gait phase drifted {:.2e} cycles from its f64 recomputation",
                 self.worst_phase_error
@@ -173,7 +173,7 @@ pub fn run(
                 continue;
             }
             // The phase, accumulated afresh in f64 from the same per-frame advance.
-            let tempo = f64::from(w.current.tempo) * f64::from(w.tempo_scale.clamp(0.25, 4.0));
+            let tempo = f64::from(w.current.tempo * w.tempo_scale.clamp(0.25, 4.0));
             let advance = f64::from(w.step()) * tempo / cycle_s;
             let ph = phase64.entry(e).or_insert(f64::from(w.phase) - advance);
             *ph = (*ph + advance).rem_euclid(1.0);

@@ -127,6 +127,8 @@ pub struct Walker {
     pub(crate) speed: f32,
     pub(crate) prepared: PreparedDeform,
     pub(crate) prepared_for: Option<AgeParams>,
+    pub(crate) phase_acc: f64,
+    pub(crate) phase_written: f32,
 }
 
 impl Default for Walker {
@@ -149,6 +151,8 @@ impl Default for Walker {
             speed: 0.0,
             prepared: PreparedDeform::default(),
             prepared_for: None,
+            phase_acc: 0.0,
+            phase_written: f32::NAN,
         }
     }
 }

@@ -142,8 +142,17 @@ pub fn advance_phase(
             let max = w.turn_rate.max(0.0) * dt;
             w.heading = wrap_angle(w.heading + turn.clamp(-max, max));
         }
+        // The phase accumulates in f64 (an f32 sum drifted 5e-4 cycles an hour in the soak);
+        // a phase set from outside since the last frame restarts it.
         let tempo = w.current.tempo * w.tempo_scale.clamp(0.25, 4.0);
-        w.phase = (w.phase + dt * tempo / cycle).rem_euclid(1.0);
+        if w.phase.to_bits() != w.phase_written.to_bits() {
+            w.phase_acc = f64::from(w.phase);
+        }
+        w.phase_acc =
+            (w.phase_acc + f64::from(dt) * f64::from(tempo) / f64::from(cycle)).rem_euclid(1.0);
+        let phase = w.phase_acc as f32;
+        w.phase = if phase < 1.0 { phase } else { 0.0 };
+        w.phase_written = w.phase;
     });
 }
 

@@ -225,6 +225,14 @@ impl FootLock {
                 self.offset.z = self.anchor.z - hp.z;
                 let target_y = input.base_heights.support(pv.side, pv.support) + input.height_bias;
                 self.offset.y = target_y - (p.y + d.y);
+                // The pivot foot's other point may not go through the floor either (its angle
+                // is scaled towards the mean, which with the heel down can tip the ball under):
+                // the body rises instead.
+                let floor = base.ground_y() + input.height_bias;
+                let low = foot_low_point(base, model, pv.side) + self.offset.y;
+                if low < floor {
+                    self.offset.y += floor - low;
+                }
                 self.handover.1 += input.dt;
             }
             None => {
@@ -264,7 +272,16 @@ impl FootLock {
                         anchor - w
                     };
                     self.release[i] = (d, 0.0);
-                    to_model * d
+                    let mut shift = to_model * d;
+                    if !is_pivot {
+                        // Held on its point, but neither heel nor ball under the floor.
+                        let floor = base.ground_y() + input.height_bias - self.offset.y;
+                        let low = foot_low_point(base, model, side) + shift.y;
+                        if low < floor {
+                            shift.y += floor - low;
+                        }
+                    }
+                    shift
                 }
                 None => {
                     self.held[i] = None;
@@ -289,6 +306,65 @@ impl FootLock {
                 let target = model.positions[sj.ankle] + shift_model;
                 two_bone_ik(model, base.leg_chain(side), target, input.flexion_axis);
             }
+        }
+        // Toes bend on the ground: a toe tip that the scaled foot angle would push under the
+        // floor is turned up onto it at the toe joint, as a foot's toes flex when pressed down.
+        let floor = base.ground_y() + input.height_bias - self.offset.y;
+        for side in Side::BOTH {
+            if let Some(toe) = base.joints().side(side).toe {
+                lift_toe_tip(base.skeleton(), model, toe, floor, input.flexion_axis);
+            }
+        }
+    }
+}
+
+/// The lower of a foot's heel and ball (toe joint) points, model space.
+fn foot_low_point(base: &BaseClip, model: &ModelPose, side: Side) -> f32 {
+    base.support_point(model, side, Support::Heel)
+        .y
+        .min(base.support_point(model, side, Support::Toe).y)
+}
+
+/// Turns the toe joint `toe` about `axis` (model space, through the joint) so that its tip (end
+/// site) is not under `floor`; its child joints turn with it. A toe without an end site has no
+/// tip to lift.
+fn lift_toe_tip(
+    skel: &crate::motion::Skeleton,
+    model: &mut ModelPose,
+    toe: usize,
+    floor: f32,
+    axis: Vec3,
+) {
+    let Some(end) = skel.joint(toe).end_site else {
+        return;
+    };
+    let p = model.positions[toe];
+    let v = model.rotations[toe] * end;
+    if p.y + v.y >= floor || !v.is_finite() {
+        return;
+    }
+    let a = axis.normalize_or(Vec3::X);
+    let along = a * a.dot(v);
+    let d = v - along;
+    // Height of the turned tip over the joint: y(θ) = A cos θ + B sin θ = R sin(θ + φ).
+    let (ay, by) = (d.y, a.cross(d).y);
+    let r = (ay * ay + by * by).sqrt();
+    if r < 1e-6 {
+        return;
+    }
+    let want = ((floor - p.y - along.y) / r).clamp(-1.0, 1.0).asin();
+    let phi = ay.atan2(by);
+    let wrap = |x: f32| {
+        (x + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
+    };
+    let (t1, t2) = (wrap(want - phi), wrap(std::f32::consts::PI - want - phi));
+    let theta = if t1.abs() <= t2.abs() { t1 } else { t2 };
+    let turn = Quat::from_axis_angle(a, theta);
+    model.rotations[toe] = turn * model.rotations[toe];
+    for j in toe + 1..skel.len() {
+        if skel.is_ancestor(toe, j) {
+            model.positions[j] = p + turn * (model.positions[j] - p);
+            model.rotations[j] = turn * model.rotations[j];
         }
     }
 }

@@ -283,12 +283,12 @@ fn age_model_speed_follows_the_norms_at_constant_cadence() {
 
 /// Stride reduction turns the feet towards their mean angle; the toes must still not go through
 /// the floor (they did by up to 16 mm at reduction 0.5 until the lock bent them up on contact;
-/// found by the property tests). Known limit: from reduction 0.7 (a shuffle, beyond what the
-/// age model uses) the ball of a just-planted foot still dips 2-14 mm under.
+/// found by the property tests), nor the ball of a just-planted foot (2-14 mm under at
+/// reductions 0.7-1 until the lock lifted it).
 #[test]
 fn reduced_strides_keep_toe_tips_above_the_floor() {
     let g = generator();
-    for r in [0.25, 0.5, 0.6] {
+    for r in [0.25, 0.5, 0.7, 0.9, 1.0] {
         let walk = g.generate(
             &AgeParams {
                 stride_reduction: r,

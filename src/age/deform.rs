@@ -125,10 +125,12 @@ pub enum JointSet {
     NoFingers,
 }
 
-/// Reusable buffers of [`Deformer::deform_model`]: one per thread, not per agent. (The
-/// one-pass path needs none at present; the type keeps the signature stable.)
+/// Reusable buffers of [`Deformer::deform_model`]: one per thread, not per agent.
 #[derive(Clone, Debug, Default)]
-pub struct ModelScratch {}
+pub struct ModelScratch {
+    /// Joint positions in SIMD layout while the pass runs.
+    positions: Vec<Vec3A>,
+}
 
 /// Rotation from `a` towards `b` by the fraction `t` of the angle between them: a normalised
 /// lerp with Kapoulkine's correction of the parameter ("faster quaternion interpolation", 2015),
@@ -143,7 +145,20 @@ pub fn fast_slerp(a: Quat, b: Quat, t: f32) -> Quat {
     let k = ka * (t - 0.5) * (t - 0.5) + kb;
     let ot = t + t * (t - 0.5) * (t - 1.0) * k;
     let b = if ca < 0.0 { -b } else { b };
-    Quat::from_vec4(glam::Vec4::from(a).lerp(glam::Vec4::from(b), ot)).normalize()
+    let v = glam::Vec4::from(a).lerp(glam::Vec4::from(b), ot);
+    // The lerp's squared length, known from the dot product: (1−u)² + u² + 2u(1−u)·d. Its
+    // inverse square root by Newton's method from a linear guess (no square root or division
+    // to stall on): three steps reach 1e-7 on 0.45..1.15, which covers the factors and angles
+    // met here; anything else is normalised the slow way.
+    let n2 = (1.0 - ot) * (1.0 - ot) + ot * ot + 2.0 * ot * (1.0 - ot) * d;
+    if !(0.45..=1.15).contains(&n2) {
+        return Quat::from_vec4(v).normalize();
+    }
+    let mut y = 1.62 - 0.62 * n2;
+    y *= 1.5 - 0.5 * n2 * y * y;
+    y *= 1.5 - 0.5 * n2 * y * y;
+    y *= 1.5 - 0.5 * n2 * y * y;
+    Quat::from_vec4(v * y)
 }
 
 /// Normalised lerp with the sign aligned, for neighbouring frames of a clip (a few degrees
@@ -348,8 +363,9 @@ impl Deformer {
             JointSet::All => (&self.steps_all, &[]),
             JointSet::NoFingers => (&self.steps_drawn, &self.copied),
         };
-        let _ = scratch;
         let nj = self.parents.len();
+        scratch.positions.resize(nj, Vec3A::ZERO);
+        let positions = &mut scratch.positions;
         let (f0, f1, w) = base.frame_pair(phase);
         let (r0, r1) = (base.rotations(f0), base.rotations(f1));
         let (t0, t1) = (base.translations(f0), base.translations(f1));
@@ -382,12 +398,13 @@ impl Deformer {
             } else {
                 let p = s.parent as usize;
                 let pr = out.rotations[p];
-                (pr * q, Vec3A::from(out.positions[p]) + pr * t)
+                (pr * q, positions[p] + pr * t)
             };
             if s.edge != 0 && prepared.bent {
                 rot = prepared.delta[usize::from(s.edge - 1)] * rot;
             }
             out.rotations[j] = rot;
+            positions[j] = pos;
             out.positions[j] = pos.into();
         }
         for &(j, h) in copied {

@@ -11,9 +11,10 @@
 //! | [`WalkerPose`] | component: pose buffers and the joints in the world |
 //! | [`AgeWalkSettings`] | resource: global lock switch, blend time, longest step |
 //!
-//! Systems run in [`Update`], in order: resolve parameters → advance phase → sample → deform →
-//! forward kinematics → stance lock → write transforms. Agents are processed in parallel and
-//! nothing allocates per frame once an agent's buffers have their size. Joint output is a
+//! Systems run in [`Update`], in order: resolve parameters → advance phase → animate (one pass
+//! per agent: sample, deform, forward kinematics, stance lock, world joints and transform).
+//! Agents are processed in parallel (give the compute pool every core: [`crowd_task_pools`])
+//! and nothing allocates per frame once an agent's buffers have their size. Joint output is a
 //! per-agent pose buffer ([`WalkerPose::world`]), not joint entities: one component write per
 //! agent instead of one per joint; a renderer reads it (the crowd demo's mannequins).
 

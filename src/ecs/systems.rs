@@ -276,8 +276,15 @@ pub fn animate(
                         cos * m.z - sin * m.x + offset.z,
                     );
                 }
-                for (out, &m) in world.rotations.iter_mut().zip(&model.rotations) {
-                    *out = heading * m;
+                // A turn about +Y times a rotation, written out: (0, s, 0, c) · (x, y, z, w).
+                let (hs, hc) = (0.5 * w.heading).sin_cos();
+                for (out, m) in world.rotations.iter_mut().zip(&model.rotations) {
+                    *out = Quat::from_xyzw(
+                        hc * m.x + hs * m.z,
+                        hc * m.y + hs * m.w,
+                        hc * m.z - hs * m.x,
+                        hc * m.w - hs * m.y,
+                    );
                 }
                 // The agent's own transform and its speed over the ground.
                 let here = world.positions[pelvis];

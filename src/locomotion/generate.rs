@@ -272,16 +272,7 @@ impl FootLock {
                         anchor - w
                     };
                     self.release[i] = (d, 0.0);
-                    let mut shift = to_model * d;
-                    if !is_pivot {
-                        // Held on its point, but neither heel nor ball under the floor.
-                        let floor = base.ground_y() + input.height_bias - self.offset.y;
-                        let low = foot_low_point(base, model, side) + shift.y;
-                        if low < floor {
-                            shift.y += floor - low;
-                        }
-                    }
-                    shift
+                    to_model * d
                 }
                 None => {
                     self.held[i] = None;
@@ -307,10 +298,17 @@ impl FootLock {
                 two_bone_ik(model, base.leg_chain(side), target, input.flexion_axis);
             }
         }
-        // Toes bend on the ground: a toe tip that the scaled foot angle would push under the
-        // floor is turned up onto it at the toe joint, as a foot's toes flex when pressed down.
+        // Nothing goes through the floor. A heel or ball under it (a foot angle scaled towards
+        // the mean can tip one under while the other is held) lifts its foot by IK; a toe tip
+        // under it is turned up onto it at the toe joint, as toes flex when pressed down.
         let floor = base.ground_y() + input.height_bias - self.offset.y;
         for side in Side::BOTH {
+            let low = foot_low_point(base, model, side);
+            if low < floor - 1e-5 {
+                let sj = base.joints().side(side);
+                let target = model.positions[sj.ankle] + Vec3::Y * (floor - low);
+                two_bone_ik(model, base.leg_chain(side), target, input.flexion_axis);
+            }
             if let Some(toe) = base.joints().side(side).toe {
                 lift_toe_tip(base.skeleton(), model, toe, floor, input.flexion_axis);
             }

@@ -568,7 +568,7 @@ fn runtime_deformation_matches_the_reference() {
             .unwrap(),
             curvature: next(),
             stride_reduction: next() * 0.75 - 0.25,
-            arm_reduction: (case % 3 == 0).then(|| next()),
+            arm_reduction: (case % 3 == 0).then(&mut next),
             tempo: 0.5 + next(),
         };
         let phase = next();

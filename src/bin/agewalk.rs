@@ -241,7 +241,7 @@ fn soak(args: &SoakArgs) -> Result<(), Failure> {
     let every = if minutes > 20.0 { 5 } else { 1 };
     let report = soak::run(&clip, &config, |r| {
         let minute = (r.simulated_s / 60.0).round() as u64;
-        if minute % every == 0 {
+        if minute.is_multiple_of(every) {
             eprintln!(
                 "  {minute:>4} min  wall {:>7.1} s  drift {:.4} mm  phase error {:.1e}  rss {} kB",
                 r.wall_s,

@@ -86,7 +86,7 @@ impl SoakReport {
     /// most 8 MiB above its value after the first second.
     pub fn problems(&self, drift_bound_m: f32) -> Vec<String> {
         let mut p = Vec::new();
-        if !(self.worst_planted_drift_m <= drift_bound_m) {
+        if self.worst_planted_drift_m.is_nan() || self.worst_planted_drift_m > drift_bound_m {
             p.push(format!(
                 "a planted foot moved {:.3} mm (bound {:.3} mm)",
                 self.worst_planted_drift_m * 1e3,
@@ -108,7 +108,7 @@ impl SoakReport {
                 self.out_of_bounds_agent_frames, self.max_extent_m
             ));
         }
-        if !(self.worst_phase_error <= 1e-6) {
+        if self.worst_phase_error.is_nan() || self.worst_phase_error > 1e-6 {
             p.push(format!(
                 "the gait phase drifted {:.2e} cycles from its f64 recomputation",
                 self.worst_phase_error
@@ -205,9 +205,9 @@ pub fn run(
         }
         report.frames = frame;
         report.simulated_s = frame as f64 * config.step_s;
-        if frame % per_minute == 0 || frame == frames {
+        if frame.is_multiple_of(per_minute) || frame == frames {
             report.rss_kb.1 = resident_kb();
-            if frame % per_minute == 0 {
+            if frame.is_multiple_of(per_minute) {
                 report.rss_by_minute_kb.push(report.rss_kb.1);
             }
             report.wall_s = start.elapsed().as_secs_f64();

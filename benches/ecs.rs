@@ -15,7 +15,7 @@
 
 use std::time::Duration;
 
-use agewalk::ecs::{AgeSpec, AgeWalk, AgeWalkSystems, BaseClip, Walker, WalkerPose};
+use agewalk::ecs::{AgeWalkSystems, BaseClip, WalkerPose};
 use bevy::prelude::*;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
@@ -43,22 +43,8 @@ fn copy_to_joint_entities(
 fn crowd(clip: &BaseClip, n: usize, joint_entities: bool) -> App {
     let mut app = agewalk::ecs::headless_app(clip.clone(), 1.0 / 60.0);
     let joints = clip.cycle().skeleton().len();
-    for i in 0..n {
-        let age = 20.0 + (i * 37 % 76) as f32;
-        let walk = AgeWalk::from_age_spec(AgeSpec {
-            years: age,
-            sex: None,
-            seed: Some(i as u64),
-        });
-        let pos = Vec3::new((i % 100) as f32 * 2.0, 0.0, (i / 100) as f32 * 2.0);
-        let agent = app
-            .world_mut()
-            .spawn((
-                walk,
-                Walker::new(0.0, (i as f32 * 0.618).fract()),
-                Transform::from_translation(pos),
-            ))
-            .id();
+    let agents = agewalk::ecs::spawn_age_grid(app.world_mut(), n);
+    for agent in agents {
         if joint_entities {
             let ents: Vec<Entity> = (0..joints)
                 .map(|_| app.world_mut().spawn(GlobalTransform::default()).id())

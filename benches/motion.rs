@@ -22,7 +22,7 @@ use std::hint::black_box;
 use agewalk::age::{AgeParams, DeformScratch, JointSet, ModelScratch, PostureType, PreparedDeform};
 use agewalk::locomotion::{FootLock, LockInput, WalkGenerator};
 use agewalk::motion::cycle::{BaseClip, CycleParams};
-use agewalk::motion::{LoadOptions, ModelPose, Pose, Side, bvh, forward_kinematics};
+use agewalk::motion::{LoadOptions, ModelPose, Pose, bvh, forward_kinematics};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::{Quat, Vec3};
 
@@ -107,22 +107,14 @@ impl Agent {
             &mut self.model,
         );
         let p = self.prepared.params();
-        let input = LockInput {
+        let input = LockInput::at_phase(
             base,
-            flexion_axis: d.flexion_axis(),
-            base_heights: base.base_heights_at(phase),
-            support: [
-                base.support_at(Side::Left, phase),
-                base.support_at(Side::Right, phase),
-            ],
-            support_speed: [
-                base.support_speed_at(Side::Left, phase),
-                base.support_speed_at(Side::Right, phase),
-            ],
+            d.flexion_axis(),
+            phase,
             dt,
-            travel_velocity: base.stride() * (1.0 - p.stride_reduction) / base.duration(),
-            height_bias: 0.0,
-        };
+            base.stride() * (1.0 - p.stride_reduction) / base.duration(),
+            0.0,
+        );
         self.lock.apply(&input, &mut self.model);
         let heading = self.lock.heading();
         let n = self.model.positions.len();

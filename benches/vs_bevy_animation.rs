@@ -20,7 +20,7 @@
 
 use std::time::Duration;
 
-use agewalk::ecs::{AgeSpec, AgeWalk, AgeWalkSettings, BaseClip, Walker};
+use agewalk::ecs::{AgeWalkSettings, BaseClip};
 use bevy::animation::{AnimatedBy, AnimationTargetId, animated_field};
 use bevy::prelude::*;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -30,19 +30,7 @@ const STEP: f64 = 1.0 / 60.0;
 fn agewalk_app(clip: &BaseClip, n: usize, fingers: bool) -> App {
     let mut app = agewalk::ecs::headless_app(clip.clone(), STEP);
     app.world_mut().resource_mut::<AgeWalkSettings>().fingers = fingers;
-    for i in 0..n {
-        let walk = AgeWalk::from_age_spec(AgeSpec {
-            years: 20.0 + (i * 37 % 76) as f32,
-            sex: None,
-            seed: Some(i as u64),
-        });
-        let pos = Vec3::new((i % 100) as f32 * 2.0, 0.0, (i / 100) as f32 * 2.0);
-        app.world_mut().spawn((
-            walk,
-            Walker::new(0.0, (i as f32 * 0.618).fract()),
-            Transform::from_translation(pos),
-        ));
-    }
+    agewalk::ecs::spawn_age_grid(app.world_mut(), n);
     warm(app)
 }
 

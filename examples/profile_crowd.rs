@@ -9,8 +9,7 @@
 //! It prints the wall time per measured frame (for a quick look; the benchmarks are the figures).
 //! `AGEWALK_THREADS=n` sets the compute pool's worker threads.
 
-use agewalk::ecs::{AgeSpec, AgeWalk, BaseClip, Walker};
-use bevy::prelude::*;
+use agewalk::ecs::BaseClip;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1).map(|a| a.parse::<usize>());
@@ -22,19 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .ok()
         .and_then(|t| t.parse().ok());
     let mut app = agewalk::ecs::headless_app_with_threads(clip, 1.0 / 60.0, threads);
-    for i in 0..agents {
-        let walk = AgeWalk::from_age_spec(AgeSpec {
-            years: 20.0 + (i * 37 % 76) as f32,
-            sex: None,
-            seed: Some(i as u64),
-        });
-        let pos = Vec3::new((i % 100) as f32 * 2.0, 0.0, (i / 100) as f32 * 2.0);
-        app.world_mut().spawn((
-            walk,
-            Walker::new(0.0, (i as f32 * 0.618).fract()),
-            Transform::from_translation(pos),
-        ));
-    }
+    agewalk::ecs::spawn_age_grid(app.world_mut(), agents);
     app.finish();
     app.cleanup();
     for _ in 0..warm {

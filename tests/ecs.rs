@@ -7,9 +7,7 @@ use std::time::Duration;
 
 use agewalk::age::model::speed_ratio;
 use agewalk::age::{AgeParams, PostureType};
-use agewalk::ecs::{
-    AgeSpec, AgeWalk, AgeWalkPlugin, AgeWalkSettings, BaseClip, ClipLoadStatus, Walker, WalkerPose,
-};
+use agewalk::ecs::{AgeSpec, AgeWalk, AgeWalkSettings, BaseClip, Walker, WalkerPose};
 use agewalk::motion::Side;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
@@ -369,38 +367,4 @@ fn the_lock_is_what_removes_the_skating() {
         off > 10.0 * on.max(0.05) && off > 1.0,
         "lock on {on:.2} mm/frame, off {off:.2} mm/frame"
     );
-}
-
-#[test]
-fn the_clip_loads_through_the_asset_server_and_a_bad_file_is_reported() {
-    let load = |folder: &str, file: &str| {
-        let mut app = App::new();
-        app.add_plugins((
-            MinimalPlugins,
-            TransformPlugin,
-            AssetPlugin {
-                file_path: folder.into(),
-                ..default()
-            },
-            AgeWalkPlugin {
-                clip_path: Some(file.into()),
-            },
-        ));
-        app.finish();
-        app.cleanup();
-        for _ in 0..3000 {
-            app.update();
-            let status = app.world().resource::<ClipLoadStatus>();
-            if status.loaded || status.error.is_some() {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(2));
-        }
-        app.world().resource::<ClipLoadStatus>().clone()
-    };
-    let ok = load("assets", "mocap/35_01.bvh");
-    assert!(ok.loaded && ok.error.is_none(), "{ok:?}");
-    let bad = load("tests/data", "broken_walk.bvh");
-    let err = bad.error.expect("the broken file fails");
-    assert!(!bad.loaded && err.contains("broken_walk.bvh:9"), "{err}");
 }

@@ -134,3 +134,12 @@ fn the_asset_server_keeps_an_error_that_names_the_file() {
     }
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn the_shipped_clip_loads_and_a_malformed_one_is_reported_with_its_line() {
+    let ok = load_status(&agewalk::asset_path("assets"), "mocap/35_01.bvh");
+    assert!(ok.loaded && ok.error.is_none(), "{ok:?}");
+    let bad = load_status(&agewalk::asset_path("tests/data"), "broken_walk.bvh");
+    let err = bad.error.expect("the broken file fails");
+    assert!(!bad.loaded && err.contains("broken_walk.bvh:9"), "{err}");
+}

@@ -30,6 +30,33 @@ pub use plugin::{
     SharedClip,
 };
 
+/// Spawns `n` agents of mixed ages (20-95, cycling, a posture drawn per agent) on a 2 m grid of
+/// 100 per row, facing +Z with spread-out phases: the fixed workload of the benchmarks and the
+/// profiling example. Returns their entities in order.
+pub fn spawn_age_grid(
+    world: &mut bevy::ecs::world::World,
+    n: usize,
+) -> Vec<bevy::ecs::entity::Entity> {
+    use bevy::prelude::*;
+    (0..n)
+        .map(|i| {
+            let walk = AgeWalk::from_age_spec(AgeSpec {
+                years: 20.0 + (i * 37 % 76) as f32,
+                sex: None,
+                seed: Some(i as u64),
+            });
+            let pos = Vec3::new((i % 100) as f32 * 2.0, 0.0, (i / 100) as f32 * 2.0);
+            world
+                .spawn((
+                    walk,
+                    Walker::new(0.0, (i as f32 * 0.618).fract()),
+                    Transform::from_translation(pos),
+                ))
+                .id()
+        })
+        .collect()
+}
+
 /// Bevy's task pools sized for a crowd: `compute_threads` (default: one per core) for the
 /// compute pool that runs the walkers' parallel systems. Bevy's own default gives the I/O and
 /// async pools a quarter of the cores each, at least one thread apiece, which on a 2-core

@@ -225,25 +225,17 @@ pub fn animate(
                 lock.set_heading(heading);
                 let ground = *p.ground.get_or_insert(transform.translation.y);
                 let params = w.prepared.params();
-                let input = LockInput {
-                    base: cycle,
-                    flexion_axis: deformer.flexion_axis(),
-                    base_heights: cycle.base_heights_at(w.phase),
-                    support: [
-                        cycle.support_at(Side::Left, w.phase),
-                        cycle.support_at(Side::Right, w.phase),
-                    ],
-                    support_speed: [
-                        cycle.support_speed_at(Side::Left, w.phase),
-                        cycle.support_speed_at(Side::Right, w.phase),
-                    ],
-                    dt: w.step,
-                    travel_velocity: cycle.stride()
+                let input = LockInput::at_phase(
+                    cycle,
+                    deformer.flexion_axis(),
+                    w.phase,
+                    w.step,
+                    cycle.stride()
                         * (1.0 - params.stride_reduction)
                         * (params.tempo * w.tempo_scale)
                         / cycle.duration(),
-                    height_bias: ground - cycle.ground_y(),
-                };
+                    ground - cycle.ground_y(),
+                );
                 if walk.in_place {
                     let still = LockInput {
                         travel_velocity: Vec3::ZERO,

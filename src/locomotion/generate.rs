@@ -69,6 +69,30 @@ pub struct LockInput<'a> {
     pub height_bias: f32,
 }
 
+impl<'a> LockInput<'a> {
+    /// The inputs at `phase` of `base`: its foot heights, supports and support speeds there, with
+    /// the given time step, travel velocity and height bias.
+    pub fn at_phase(
+        base: &'a BaseClip,
+        flexion_axis: Vec3,
+        phase: f32,
+        dt: f32,
+        travel_velocity: Vec3,
+        height_bias: f32,
+    ) -> LockInput<'a> {
+        LockInput {
+            base,
+            flexion_axis,
+            base_heights: base.base_heights_at(phase),
+            support: Side::BOTH.map(|s| base.support_at(s, phase)),
+            support_speed: Side::BOTH.map(|s| base.support_speed_at(s, phase)),
+            dt,
+            travel_velocity,
+            height_bias,
+        }
+    }
+}
+
 /// The stance-foot lock, in the world.
 ///
 /// The pose is in place in model space; the lock owns the map from model space to the world, a
@@ -400,22 +424,14 @@ pub fn generate_walk(
             &mut scratch,
             &mut model,
         );
-        let input = LockInput {
+        let input = LockInput::at_phase(
             base,
-            flexion_axis: deformer.flexion_axis(),
-            base_heights: base.base_heights_at(phase),
-            support: [
-                base.support_at(Side::Left, phase),
-                base.support_at(Side::Right, phase),
-            ],
-            support_speed: [
-                base.support_speed_at(Side::Left, phase),
-                base.support_speed_at(Side::Right, phase),
-            ],
+            deformer.flexion_axis(),
+            phase,
             dt,
-            travel_velocity: base.stride() * (1.0 - p.stride_reduction) / cycle_time,
-            height_bias: 0.0,
-        };
+            base.stride() * (1.0 - p.stride_reduction) / cycle_time,
+            0.0,
+        );
         lock.apply(&input, &mut model);
         local_pose_from_model(skel, &model, &mut pose);
         pose.translations[0] += lock.offset();

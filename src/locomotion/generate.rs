@@ -327,13 +327,17 @@ impl FootLock {
         // under it is turned up onto it at the toe joint, as toes flex when pressed down.
         let floor = base.ground_y() + input.height_bias - self.offset.y;
         for side in Side::BOTH {
+            let sj = base.joints().side(side);
+            // A foot whose ankle is higher than any of its points reach is clear of the floor.
+            if model.positions[sj.ankle].y - base.foot_reach(side) > floor {
+                continue;
+            }
             let low = foot_low_point(base, model, side);
             if low < floor - 1e-5 {
-                let sj = base.joints().side(side);
                 let target = model.positions[sj.ankle] + Vec3::Y * (floor - low);
                 two_bone_ik(model, base.leg_chain(side), target, input.flexion_axis);
             }
-            if let Some(toe) = base.joints().side(side).toe {
+            if let Some(toe) = sj.toe {
                 lift_toe_tip(base.skeleton(), model, toe, floor, input.flexion_axis);
             }
         }

@@ -309,6 +309,22 @@ impl BaseClip {
         self.ground_y
     }
 
+    /// How far any point of a foot (heel point, toe joint, toe tip) can be from its ankle (m).
+    pub fn foot_reach(&self, side: Side) -> f32 {
+        let sj = self.joints.side(side);
+        let heel = self.heel_local(side).length();
+        let toe = sj.toe.map_or(0.0, |t| {
+            let j = self.skeleton.joint(t);
+            j.offset.length() + j.end_site.map_or(0.0, |e| e.length())
+        });
+        let tip = self
+            .skeleton
+            .joint(sj.ankle)
+            .end_site
+            .map_or(0.0, |e| e.length());
+        heel.max(toe).max(tip)
+    }
+
     /// The hip–knee–ankle chain of one leg (for [`super::ik::two_bone_ik`]).
     pub fn leg_chain(&self, side: Side) -> &LegChain {
         &self.legs[side_index(side)]

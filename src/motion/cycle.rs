@@ -84,6 +84,7 @@ pub struct BaseClip {
     ground_y: f32,
     base_heights: Vec<BaseHeights>,
     legs: [LegChain; 2],
+    foot_reach: [f32; 2],
     source_start: usize,
 }
 
@@ -239,6 +240,7 @@ impl BaseClip {
                 let s = joints.side(side);
                 LegChain::new(clip.skeleton(), [s.hip, s.knee, s.ankle])
             }),
+            foot_reach: [0.0; 2],
             source_start: start + skip,
         };
         let mut pose = Pose::default();
@@ -255,6 +257,7 @@ impl BaseClip {
             .map(|h| h.lowest)
             .fold(f32::INFINITY, f32::min);
         base.base_heights = heights;
+        base.foot_reach = Side::BOTH.map(|side| base.compute_foot_reach(side));
         base
     }
 
@@ -310,7 +313,12 @@ impl BaseClip {
     }
 
     /// How far any point of a foot (heel point, toe joint, toe tip) can be from its ankle (m).
+    #[inline]
     pub fn foot_reach(&self, side: Side) -> f32 {
+        self.foot_reach[side_index(side)]
+    }
+
+    fn compute_foot_reach(&self, side: Side) -> f32 {
         let sj = self.joints.side(side);
         let heel = self.heel_local(side).length();
         let toe = sj.toe.map_or(0.0, |t| {
@@ -396,6 +404,7 @@ impl BaseClip {
     }
 
     /// The support of one foot at `phase` (wrapped into [0, 1)), `None` in swing.
+    #[inline]
     pub fn support_at(&self, side: Side, phase: f32) -> Option<Support> {
         let f = ((wrap_phase(phase) * self.frames as f32) as usize).min(self.frames - 1);
         self.support[side_index(side)][f]
@@ -404,6 +413,7 @@ impl BaseClip {
     /// How fast a foot's support point moves over the ground in the source capture at `phase`
     /// (m/s): near 0 for a well-planted foot, higher while a heel still skids after touch-down or
     /// a toe slips before lift-off. The lock lets the stiller foot carry the body.
+    #[inline]
     pub fn support_speed_at(&self, side: Side, phase: f32) -> f32 {
         let f = ((wrap_phase(phase) * self.frames as f32) as usize).min(self.frames - 1);
         self.support_speed[side_index(side)][f]

@@ -55,7 +55,7 @@ fuzz_target!(|data: &[u8]| {
             return;
         }
     };
-    assert!(clip.frame_count() > 0 || clip.skeleton().len() > 0);
+    assert!(!clip.skeleton().is_empty(), "a clip has a root joint");
     // The writer's text reads back to the same skeleton and frame count.
     let text = bvh::write(&clip);
     let again = bvh::parse(&text).expect("the writer's output parses");

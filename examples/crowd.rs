@@ -61,6 +61,15 @@ struct Args {
 
 fn main() -> AppExit {
     let args = Args::parse();
+    // The clip first, so that a bad `--clip` can be shown on screen and a missing shipped clip
+    // ends with a message instead of a panic.
+    let (clip, message) = match choose_clip(&args) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("crowd: {e}");
+            return AppExit::from_code(2);
+        }
+    };
     let mut app = App::new();
     // Every core for the walkers' parallel systems (Bevy's default leaves one on 2 cores).
     app.add_plugins(
@@ -89,9 +98,14 @@ fn main() -> AppExit {
         ..default()
     })
     .insert_resource(args.clone())
-    .add_systems(Startup, (load_clip, scene))
+    .add_systems(Startup, scene)
     .add_systems(Update, (follow_toggle, follow, preselect))
     .add_plugins(ScreenshotPlugin);
+    let handle = app.world_mut().resource_mut::<Assets<BaseClip>>().add(clip);
+    app.insert_resource(AgeWalkClip(handle));
+    if let Some(m) = message {
+        app.insert_resource(OverlayMessage(m));
+    }
     if let Some(path) = &args.screenshot {
         app.insert_resource(ScreenshotAndExit {
             path: path.clone(),
@@ -110,28 +124,23 @@ fn main() -> AppExit {
     app.run()
 }
 
-/// The shared clip: `--clip` read now (so a bad file can be shown), else the shipped walk.
-fn load_clip(mut commands: Commands, args: Res<Args>, mut clips: ResMut<Assets<BaseClip>>) {
-    let mut message = None;
-    let clip = match &args.clip {
+/// The shared clip: `--clip` if it loads, else the shipped walk with a message for the screen.
+/// Fails only if the shipped walk itself cannot be read.
+fn choose_clip(args: &Args) -> Result<(BaseClip, Option<String>), agewalk::ecs::BaseClipError> {
+    let shipped = || BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP));
+    match &args.clip {
         Some(path) => match BaseClip::from_file(path) {
-            Ok(c) => c,
+            Ok(c) => Ok((c, None)),
             Err(e) => {
-                error!("{e}; using the shipped clip");
-                message = Some(format!("{e}\nusing the shipped clip instead"));
-                shipped()
+                eprintln!("crowd: {e}; using the shipped clip");
+                Ok((
+                    shipped()?,
+                    Some(format!("{e}\nusing the shipped clip instead")),
+                ))
             }
         },
-        None => shipped(),
-    };
-    commands.insert_resource(AgeWalkClip(clips.add(clip)));
-    if let Some(m) = message {
-        commands.insert_resource(OverlayMessage(m));
+        None => Ok((shipped()?, None)),
     }
-}
-
-fn shipped() -> BaseClip {
-    BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).expect("the shipped clip loads")
 }
 
 /// `--select`: pick that agent once it exists.

@@ -34,6 +34,13 @@ struct Label(String);
 
 fn main() -> AppExit {
     let args = Args::parse();
+    let clip = match BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("side_by_side: {e}");
+            return AppExit::from_code(2);
+        }
+    };
     let mut app = App::new();
     // Every core for the walkers' parallel systems (Bevy's default leaves one on 2 cores).
     app.add_plugins(
@@ -59,6 +66,8 @@ fn main() -> AppExit {
     .add_plugins(ScreenshotPlugin)
     .add_systems(Startup, setup)
     .add_systems(EguiPrimaryContextPass, labels);
+    let handle = app.world_mut().resource_mut::<Assets<BaseClip>>().add(clip);
+    app.insert_resource(AgeWalkClip(handle));
     if let Some(path) = args.screenshot {
         app.insert_resource(ScreenshotAndExit {
             path,
@@ -70,13 +79,9 @@ fn main() -> AppExit {
 
 fn setup(
     mut commands: Commands,
-    mut clips: ResMut<Assets<BaseClip>>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP))
-        .expect("the shipped clip loads");
-    commands.insert_resource(AgeWalkClip(clips.add(clip)));
     let side = std::f32::consts::FRAC_PI_2; // walking towards +X: seen from the side
     let mut spawn = |walk: AgeWalk, x: f32, z: f32, label: String| {
         commands.spawn((

@@ -14,7 +14,7 @@
 use std::path::PathBuf;
 
 use agewalk::crowd::{CrowdConfig, CrowdPlugin};
-use agewalk::ecs::{AgeWalkClip, AgeWalkPlugin, BaseClip};
+use agewalk::ecs::{AgeWalkPlugin, BaseClip};
 use agewalk::overlay::{OverlayMessage, OverlayPlugin, Selected};
 use agewalk::render::{DebugDraw, MannequinPlugin, ScreenshotAndExit, ScreenshotPlugin};
 use bevy::asset::RenderAssetUsages;
@@ -71,38 +71,25 @@ fn main() -> AppExit {
         }
     };
     let mut app = App::new();
-    // Every core for the walkers' parallel systems (Bevy's default leaves one on 2 cores).
-    app.add_plugins(
-        DefaultPlugins
-            .set(agewalk::ecs::crowd_task_pools(None))
-            .set(WindowPlugin {
-                primary_window: Some(Window {
-                    title: "agewalk crowd".into(),
-                    resolution: (1280, 720).into(),
-                    ..default()
-                }),
-                ..default()
-            }),
-    )
-    .insert_resource(WinitSettings::continuous())
-    .insert_resource(ClearColor(Color::srgb(0.62, 0.75, 0.88)))
-    .add_plugins((
-        AgeWalkPlugin::default(),
-        CrowdPlugin,
-        MannequinPlugin,
-        FreeCameraPlugin,
-    ))
-    .insert_resource(CrowdConfig {
-        agents: args.agents,
-        seed: args.seed,
-        ..default()
-    })
-    .insert_resource(args.clone())
-    .add_systems(Startup, scene)
-    .add_systems(Update, (follow_toggle, follow, preselect))
-    .add_plugins(ScreenshotPlugin);
-    let handle = app.world_mut().resource_mut::<Assets<BaseClip>>().add(clip);
-    app.insert_resource(AgeWalkClip(handle));
+    app.add_plugins(agewalk::render::demo_plugins("agewalk crowd"))
+        .insert_resource(WinitSettings::continuous())
+        .insert_resource(ClearColor(Color::srgb(0.62, 0.75, 0.88)))
+        .add_plugins((
+            AgeWalkPlugin::default(),
+            CrowdPlugin,
+            MannequinPlugin,
+            FreeCameraPlugin,
+        ))
+        .insert_resource(CrowdConfig {
+            agents: args.agents,
+            seed: args.seed,
+            ..default()
+        })
+        .insert_resource(args.clone())
+        .add_systems(Startup, scene)
+        .add_systems(Update, (follow_toggle, follow, preselect))
+        .add_plugins(ScreenshotPlugin);
+    agewalk::ecs::share_clip(&mut app, clip);
     if let Some(m) = message {
         app.insert_resource(OverlayMessage(m));
     }

@@ -9,7 +9,7 @@
 use std::path::PathBuf;
 
 use agewalk::age::{AgeParams, PostureType};
-use agewalk::ecs::{AgeWalk, AgeWalkClip, AgeWalkPlugin, BaseClip, Walker};
+use agewalk::ecs::{AgeWalk, AgeWalkPlugin, BaseClip, Walker};
 use agewalk::render::{MannequinPlugin, ScreenshotAndExit, ScreenshotPlugin};
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
 use bevy::prelude::*;
@@ -42,32 +42,19 @@ fn main() -> AppExit {
         }
     };
     let mut app = App::new();
-    // Every core for the walkers' parallel systems (Bevy's default leaves one on 2 cores).
-    app.add_plugins(
-        DefaultPlugins
-            .set(agewalk::ecs::crowd_task_pools(None))
-            .set(WindowPlugin {
-                primary_window: Some(Window {
-                    title: "agewalk line-up".into(),
-                    resolution: (1280, 720).into(),
-                    ..default()
-                }),
-                ..default()
-            }),
-    )
-    .insert_resource(WinitSettings::continuous())
-    .insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
-    .add_plugins((
-        AgeWalkPlugin::default(),
-        MannequinPlugin,
-        FreeCameraPlugin,
-        EguiPlugin::default(),
-    ))
-    .add_plugins(ScreenshotPlugin)
-    .add_systems(Startup, setup)
-    .add_systems(EguiPrimaryContextPass, labels);
-    let handle = app.world_mut().resource_mut::<Assets<BaseClip>>().add(clip);
-    app.insert_resource(AgeWalkClip(handle));
+    app.add_plugins(agewalk::render::demo_plugins("agewalk line-up"))
+        .insert_resource(WinitSettings::continuous())
+        .insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
+        .add_plugins((
+            AgeWalkPlugin::default(),
+            MannequinPlugin,
+            FreeCameraPlugin,
+            EguiPlugin::default(),
+        ))
+        .add_plugins(ScreenshotPlugin)
+        .add_systems(Startup, setup)
+        .add_systems(EguiPrimaryContextPass, labels);
+    agewalk::ecs::share_clip(&mut app, clip);
     if let Some(path) = args.screenshot {
         app.insert_resource(ScreenshotAndExit {
             path,

@@ -104,6 +104,8 @@ pub struct PreparedDeform {
     keep_arm: f32,
     /// Per bend edge: the model-space turn a joint adds to its parent's bend.
     delta: Vec<Quat>,
+    /// Per pitch group: its pitch (rad); kept so a new preparation allocates nothing.
+    pitch: Vec<f32>,
     bent: bool,
 }
 
@@ -321,7 +323,9 @@ impl Deformer {
         out.delta.resize(self.edges.len(), Quat::IDENTITY);
         out.bent = false;
         let Some(profile) = profile else { return };
-        let mut pitch = vec![0.0f32; self.groups];
+        let pitch = &mut out.pitch;
+        pitch.clear();
+        pitch.resize(self.groups, 0.0);
         let tau = (profile.pelvis_tilt_deg() * c).to_radians();
         pitch[1] = -tau;
         pitch[2] = tau;

@@ -30,6 +30,17 @@ pub use plugin::{
     SharedClip,
 };
 
+/// Adds `clip` to the app's assets and makes it the shared [`AgeWalkClip`] every agent walks
+/// (the app needs [`AgeWalkPlugin`] already). Returns its handle.
+pub fn share_clip(app: &mut bevy::app::App, clip: BaseClip) -> bevy::asset::Handle<BaseClip> {
+    let handle = app
+        .world_mut()
+        .resource_mut::<bevy::asset::Assets<BaseClip>>()
+        .add(clip);
+    app.insert_resource(AgeWalkClip(handle.clone()));
+    handle
+}
+
 /// Spawns `n` agents of mixed ages (20-95, cycling, a posture drawn per agent) on a 2 m grid of
 /// 100 per row, facing +Z with spread-out phases: the fixed workload of the benchmarks and the
 /// profiling example. Returns their entities in order.
@@ -116,7 +127,6 @@ pub fn headless_app_with_threads(
     .insert_resource(bevy::time::TimeUpdateStrategy::ManualDuration(
         std::time::Duration::from_secs_f64(step_s),
     ));
-    let handle = app.world_mut().resource_mut::<Assets<BaseClip>>().add(clip);
-    app.insert_resource(AgeWalkClip(handle));
+    share_clip(&mut app, clip);
     app
 }

@@ -378,6 +378,21 @@ pub struct ScreenshotAndExit {
     pub frames: u32,
 }
 
+/// Bevy's default plugins for a demo window of 1280 × 720 titled `title`, with the compute pool
+/// on every core ([`crate::ecs::crowd_task_pools`]: Bevy's default leaves one on 2 cores).
+pub fn demo_plugins(title: &str) -> impl PluginGroup {
+    DefaultPlugins
+        .set(crate::ecs::crowd_task_pools(None))
+        .set(WindowPlugin {
+            primary_window: Some(Window {
+                title: title.into(),
+                resolution: (1280, 720).into(),
+                ..default()
+            }),
+            ..default()
+        })
+}
+
 /// Runs [`ScreenshotAndExit`] when that resource is present.
 #[derive(Clone, Debug, Default)]
 pub struct ScreenshotPlugin;

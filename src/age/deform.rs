@@ -131,7 +131,7 @@ const SPINE_GROUP: usize = 7;
 /// One parameter set made ready for [`Deformer::deform_model`]: the clamped parameters, the
 /// stride and arm factors and one model-space bend rotation per pitch group. Made by
 /// [`Deformer::prepare`] once per parameter change, not per frame.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PreparedDeform {
     params: AgeParams,
     keep_leg: f32,
@@ -145,12 +145,52 @@ pub struct PreparedDeform {
     warp: crate::age::timing::PhaseWarp,
     /// The [`Deformer::id`] it was prepared by (0: none).
     deformer: u64,
+    /// Per-frame factors on the leg and arm swing, set by the walker (a shorter step when
+    /// slowed, the legs and arms coming to rest when standing): 1 by default.
+    motion_scale: (f32, f32),
+}
+
+impl Default for PreparedDeform {
+    fn default() -> PreparedDeform {
+        PreparedDeform {
+            params: AgeParams::default(),
+            keep_leg: 1.0,
+            keep_arm: 1.0,
+            delta: Vec::new(),
+            pitch: Vec::new(),
+            bent: false,
+            deformer: 0,
+            warp: crate::age::timing::PhaseWarp::identity(),
+            motion_scale: (1.0, 1.0),
+        }
+    }
 }
 
 impl PreparedDeform {
     /// The (clamped) parameters this was prepared for.
     pub fn params(&self) -> &AgeParams {
         &self.params
+    }
+
+    /// Sets this frame's factors on the leg swing and the arm swing (1 and 1: as prepared). The
+    /// swing of every leg joint about the neutral pose, the travel joints' sway included, is
+    /// multiplied by `leg`, the arms' by `arm`; a factor is clamped to 0–1.5. (A walker changes
+    /// the leg factor only while one foot is planted and the other swings: in double support a
+    /// change would pull the planted feet apart or together.)
+    pub fn set_motion_scale(&mut self, leg: f32, arm: f32) {
+        let c = |x: f32| {
+            if x.is_finite() {
+                x.clamp(0.0, 1.5)
+            } else {
+                1.0
+            }
+        };
+        self.motion_scale = (c(leg), c(arm));
+    }
+
+    /// This frame's factors on the leg and arm swing.
+    pub fn motion_scale(&self) -> (f32, f32) {
+        self.motion_scale
     }
 
     /// Whether this was prepared by `deformer` (its tables fit that skeleton): a deformation
@@ -527,7 +567,10 @@ impl Deformer {
         let (t0, t1) = (base.translations(f0), base.translations(f1));
         out.positions.resize(nj, Vec3::ZERO);
         out.rotations.resize(nj, Quat::IDENTITY);
-        let (keep_leg, keep_arm) = (prepared.keep_leg, prepared.keep_arm);
+        let (keep_leg, keep_arm) = (
+            prepared.keep_leg * prepared.motion_scale.0,
+            prepared.keep_arm * prepared.motion_scale.1,
+        );
         for s in steps {
             let j = s.joint as usize;
             // Sample, then scale the swing about the neutral pose.

@@ -268,6 +268,8 @@ pub struct AgeModel {
     /// Per posture (none, then the four types), per calibration curvature: the measured speed
     /// ratio (to the unchanged walk) at each calibration stride reduction.
     table: Vec<[[f32; 2]; 5]>,
+    /// The measured speed of the unchanged walk (m/s), feet locked; `None` uncalibrated.
+    base_speed: Option<f32>,
 }
 
 impl AgeModel {
@@ -276,6 +278,7 @@ impl AgeModel {
         let row = CAL_REDUCTIONS.map(|r| 1.0 - r);
         AgeModel {
             table: vec![[row; 5]; 5],
+            base_speed: None,
         }
     }
 
@@ -310,7 +313,27 @@ impl AgeModel {
             }
             table.push(rows);
         }
-        AgeModel { table }
+        AgeModel {
+            table,
+            base_speed: base.is_finite().then_some(base),
+        }
+    }
+
+    /// The measured speed of the clip's unchanged walk, feet locked (m/s), when calibrated.
+    pub fn base_speed(&self) -> Option<f32> {
+        self.base_speed
+    }
+
+    /// The speed a walk with these parameters has at the clip's size (m/s): the calibration's
+    /// speed ratio for its posture, curvature and stride reduction (linear in the reduction
+    /// between the calibration points, as [`AgeModel::stride_reduction_for`] assumes) times
+    /// the unchanged walk's speed and the tempo. `fallback_speed` stands in for the unchanged
+    /// walk's speed when the model is uncalibrated.
+    pub fn speed_of(&self, p: &AgeParams, fallback_speed: f32) -> f32 {
+        let [s0, s1] = self.speed_line(p.posture, p.effective_curvature());
+        let w = (p.stride_reduction - CAL_REDUCTIONS[0]) / (CAL_REDUCTIONS[1] - CAL_REDUCTIONS[0]);
+        let ratio = (s0 + (s1 - s0) * w).max(0.0);
+        self.base_speed.unwrap_or(fallback_speed) * ratio * p.tempo
     }
 
     /// Measured speed ratio at stride reduction 0 and 0.4 for a posture and curvature

@@ -123,6 +123,40 @@ pub enum WalkMode {
 /// The range [`WalkSteering::tempo_scale`] is clamped to, for the phase and the travel alike.
 pub const TEMPO_SCALE_RANGE: (f32, f32) = (0.25, 4.0);
 
+/// The range [`WalkSteering::speed_factor`] is clamped to.
+pub const SPEED_FACTOR_RANGE: (f32, f32) = (0.0, 1.5);
+
+/// Below this wanted speed (m/s) a walker stops and stands on both feet: no gait holds a walk
+/// much slower (healthy walking has been recorded down to 0.14–0.28 m/s; most norms start at
+/// 0.6 m/s).
+pub const STOP_SPEED_MPS: f32 = 0.25;
+
+/// A standing walker starts again above this wanted speed (m/s), a little above
+/// [`STOP_SPEED_MPS`] so that it does not start and stop by turns.
+pub const START_SPEED_MPS: f32 = 0.35;
+
+/// How fast the gait follows a change of the wanted speed: the time constant of the smoothing
+/// (s), about a step.
+pub const SPEED_RESPONSE_S: f32 = 0.4;
+
+/// Where a walker is between walking and standing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Reflect)]
+#[reflect(Debug, PartialEq, Clone, Default)]
+pub enum GaitState {
+    /// Walking.
+    #[default]
+    Walking,
+    /// Slowed below [`STOP_SPEED_MPS`]: the steps shrink to nothing over about one step, the
+    /// feet coming to stand side by side, and the walker comes to rest at the next moment both
+    /// feet are down.
+    Stopping,
+    /// Standing on both feet, planted, legs in the clip's neutral pose; the arms at rest.
+    Standing,
+    /// Starting again from standing: the steps growing and the cadence rising over the first
+    /// steps.
+    Starting,
+}
+
 /// What steering asks of an agent (written by the user's or the crowd's steering systems, read
 /// by the plugin). Put steering systems before [`super::AgeWalkSystems::AdvancePhase`].
 #[derive(Component, Clone, Copy, Debug, PartialEq, Reflect)]
@@ -136,6 +170,14 @@ pub struct WalkSteering {
     pub turn_rate: f32,
     /// Cadence factor (multiplies the age's tempo), clamped to [`TEMPO_SCALE_RANGE`]. Default 1.
     pub tempo_scale: f32,
+    /// Wanted walking speed as a fraction of the agent's free speed ([`Walker::free_speed`]),
+    /// clamped to [`SPEED_FACTOR_RANGE`]. Default 1. The gait gets there as people do, by
+    /// shortening its steps and slowing its cadence together: the walk ratio (step length over
+    /// cadence) stays roughly constant across speeds (Sekiya et al. 1997), so stride and cadence
+    /// each scale with the square root of the factor. The change is smoothed over
+    /// [`SPEED_RESPONSE_S`]. Below [`STOP_SPEED_MPS`] the agent stops on both feet; above
+    /// [`START_SPEED_MPS`] it starts again ([`GaitState`]).
+    pub speed_factor: f32,
 }
 
 impl Default for WalkSteering {
@@ -144,6 +186,7 @@ impl Default for WalkSteering {
             desired_heading: None,
             turn_rate: 1.0,
             tempo_scale: 1.0,
+            speed_factor: 1.0,
         }
     }
 }
@@ -154,6 +197,16 @@ impl WalkSteering {
         WalkSteering {
             desired_heading: Some(heading),
             ..WalkSteering::default()
+        }
+    }
+
+    /// The speed factor in effect (clamped; NaN counts as 1).
+    pub fn effective_speed_factor(&self) -> f32 {
+        if self.speed_factor.is_nan() {
+            1.0
+        } else {
+            self.speed_factor
+                .clamp(SPEED_FACTOR_RANGE.0, SPEED_FACTOR_RANGE.1)
         }
     }
 
@@ -229,6 +282,32 @@ pub struct Walker {
     /// The base cycle's phase shown this frame (the clock phase re-timed for the double
     /// support).
     pub(crate) cycle_phase: f32,
+    /// The speed factor walked (smoothed towards [`WalkSteering::speed_factor`]).
+    pub(crate) speed_factor: f32,
+    /// How fast the speed factor is changing (per second): it follows the steering as a
+    /// critically damped spring, so that neither it nor its rate jumps.
+    pub(crate) speed_factor_rate: f32,
+    /// The speed factor the gait walks at (the smoothed one, or the slow step it stops and
+    /// starts from): its square root scales the stride and the cadence.
+    pub(crate) gait_factor: f32,
+    /// Walking, stopping, standing or starting.
+    pub(crate) gait: GaitState,
+    /// The stop/start ramp on the cadence (1 walking, 0 standing).
+    pub(crate) gait_ramp: f32,
+    /// How far the legs are in the standing pose (0 walking, 1 standing): the stride shrinks to
+    /// nothing over the last steps, so the feet come to stand side by side.
+    pub(crate) stand_blend: f32,
+    /// How flat the planted feet are pitched (0 as the walk has them, 1 flat on the floor): it
+    /// changes only while the cadence is at rest, so no foot lifts off half flattened.
+    pub(crate) flat_feet: f32,
+    /// The speed walked at speed factor 1 (m/s).
+    pub(crate) free_speed: f32,
+    /// The factor on the legs' swing (the stride walked relative to the parameters'): it
+    /// follows the stride asked for only while one foot is planted and the other swings (in
+    /// double support a change would pull the planted feet apart or together).
+    pub(crate) leg_scale: f32,
+    /// The swinging foot's progress through its swing last frame (0 in double support).
+    pub(crate) swing_seen: f32,
     /// The body's size relative to the clip (from [`Stature`]; 1 without one).
     pub(crate) scale: f32,
     /// The scale [`Stature`] asks for, applied by `animate`.
@@ -260,6 +339,16 @@ impl Default for Walker {
             phase_acc: 0.0,
             phase_written: f32::NAN,
             cycle_phase: 0.0,
+            speed_factor: 1.0,
+            speed_factor_rate: 0.0,
+            gait_factor: 1.0,
+            gait: GaitState::Walking,
+            gait_ramp: 1.0,
+            stand_blend: 0.0,
+            flat_feet: 0.0,
+            free_speed: 0.0,
+            leg_scale: 1.0,
+            swing_seen: 0.0,
             scale: 1.0,
             scale_target: 1.0,
             space_offset: Vec3::ZERO,
@@ -330,6 +419,29 @@ impl Walker {
     /// the clip are looked up at this phase.
     pub fn cycle_phase(&self) -> f32 {
         self.cycle_phase
+    }
+
+    /// The speed this agent walks at when nothing slows it (m/s): its parameters' speed (from
+    /// its clip's calibrated age model), at its size (Froude) and cadence factor.
+    pub fn free_speed(&self) -> f32 {
+        self.free_speed
+    }
+
+    /// The speed factor walked this frame (smoothed towards [`WalkSteering::speed_factor`]);
+    /// the stride and the cadence each scale with its square root.
+    pub fn speed_factor(&self) -> f32 {
+        self.speed_factor
+    }
+
+    /// The factor on the legs' swing this frame (the stride walked relative to its parameters'):
+    /// the stride asked for, taken up only while one foot swings.
+    pub fn leg_scale(&self) -> f32 {
+        self.leg_scale
+    }
+
+    /// Walking, stopping, standing or starting.
+    pub fn gait_state(&self) -> GaitState {
+        self.gait
     }
 
     /// The body's size relative to its clip (from [`Stature`]; 1 without one).

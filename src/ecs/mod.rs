@@ -36,8 +36,8 @@ pub mod systems;
 
 pub use asset::{BaseClip, BaseClipError, BaseClipLoader};
 pub use components::{
-    AgeSpec, AgeWalk, Stature, TEMPO_SCALE_RANGE, WalkClip, WalkMode, WalkSteering, Walker,
-    WalkerPose,
+    AgeSpec, AgeWalk, GaitState, SPEED_FACTOR_RANGE, START_SPEED_MPS, STOP_SPEED_MPS, Stature,
+    TEMPO_SCALE_RANGE, WalkClip, WalkMode, WalkSteering, Walker, WalkerPose,
 };
 pub use plugin::{
     AgeWalkClip, AgeWalkPlugin, AgeWalkSettings, AgeWalkSystems, AgeWalkTiming, ClipLoadStatus,

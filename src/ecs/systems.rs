@@ -11,7 +11,8 @@ use glam::Quat;
 
 use super::asset::BaseClip;
 use super::components::{
-    AgeWalk, ClipKey, Stature, WalkClip, WalkMode, WalkSteering, Walker, WalkerPose,
+    AgeWalk, ClipKey, GaitState, SPEED_FACTOR_RANGE, SPEED_RESPONSE_S, START_SPEED_MPS,
+    STOP_SPEED_MPS, Stature, WalkClip, WalkMode, WalkSteering, Walker, WalkerPose,
 };
 use super::plugin::{AgeWalkSettings, ClipLoadStatus, ClipRevisions, SharedClip};
 use crate::age::stature::{SCALE_RANGE, froude_tempo, stature_m};
@@ -260,7 +261,9 @@ pub fn advance_phase(
             let at = base.generator.deformer.base_phase(&w.prepared, w.phase);
             let single = cycle.support_at(Side::Left, at).is_some()
                 != cycle.support_at(Side::Right, at).is_some();
-            if single {
+            // Stopping, standing or starting, the swinging foot is being brought down beside
+            // the other (the stand blend): both are on the ground, so no turn.
+            if single && w.stand_blend <= 0.0 {
                 let turn = wrap_angle(desired - w.heading);
                 let max = steer.turn_rate.max(0.0) * dt;
                 w.heading = wrap_angle(w.heading + turn.clamp(-max, max));
@@ -269,7 +272,10 @@ pub fn advance_phase(
         // The phase accumulates in f64 (an f32 sum drifted 5e-4 cycles an hour in the soak);
         // a phase set from outside since the last frame restarts it.
         // A body of another size walks at the clip's Froude number: cadence over √scale.
-        let tempo = w.current.tempo * steer.effective_tempo_scale() * froude_tempo(w.scale);
+        let base_tempo = steer.effective_tempo_scale() * froude_tempo(w.scale);
+        w.free_speed = base.age_model.speed_of(&w.current, cycle.speed()) * base_tempo * w.scale;
+        w.gait_factor = follow_speed(&mut w, steer, dt, cycle);
+        let tempo = w.current.tempo * base_tempo * w.gait_factor.sqrt() * w.gait_ramp;
         w.tempo = tempo;
         if w.phase.to_bits() != w.phase_written.to_bits() {
             w.phase_acc = f64::from(w.phase);
@@ -281,6 +287,143 @@ pub fn advance_phase(
         w.phase = if phase < 1.0 { phase } else { 0.0 };
         w.phase_written = w.phase;
     });
+}
+
+/// The wanted speed followed: the speed factor smoothed towards the steering's, and the
+/// stop/start state machine ([`GaitState`]) with its ramp on the cadence. Returns the speed
+/// factor walked.
+fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle) -> f32 {
+    let target = steer.effective_speed_factor();
+    // A critically damped spring with about the response time of a first-order lag of
+    // SPEED_RESPONSE_S (63 % of a step in that time), but a continuous rate: a rate that jumped
+    // when the wish changed would jump the stride's rate, and with it the stance leg's angles.
+    if SPEED_RESPONSE_S > 0.0 {
+        let omega = 2.15 / SPEED_RESPONSE_S;
+        let accel = omega * omega * (target - w.speed_factor) - 2.0 * omega * w.speed_factor_rate;
+        w.speed_factor_rate += accel * dt;
+        w.speed_factor += w.speed_factor_rate * dt;
+        if !(SPEED_FACTOR_RANGE.0..=SPEED_FACTOR_RANGE.1).contains(&w.speed_factor)
+            || !w.speed_factor.is_finite()
+        {
+            w.speed_factor = w
+                .speed_factor
+                .clamp(SPEED_FACTOR_RANGE.0, SPEED_FACTOR_RANGE.1);
+            w.speed_factor = if w.speed_factor.is_finite() {
+                w.speed_factor
+            } else {
+                target
+            };
+            w.speed_factor_rate = 0.0;
+        }
+    } else {
+        w.speed_factor = target;
+        w.speed_factor_rate = 0.0;
+    }
+    let wanted = w.speed_factor * w.free_speed;
+    // A walk that is slow by its own parameters is walked, not stopped: the thresholds are at
+    // most a fraction of the free speed.
+    let stop_below = STOP_SPEED_MPS.min(0.5 * w.free_speed);
+    let start_above = START_SPEED_MPS.min(0.7 * w.free_speed);
+    // Both feet down at the phase shown (the stop happens in double support).
+    let both = cycle.support_at(Side::Left, w.cycle_phase).is_some()
+        && cycle.support_at(Side::Right, w.cycle_phase).is_some();
+    // The body has taken up its last change of pivot foot (it stands still once the pose does).
+    let settled = w.lock.as_ref().is_none_or(FootLock::is_settled);
+    // The stride asked for shrinks over about one step, each leg's steps following as it swings
+    // (the feet coming side by side); once both legs are at rest and both feet are down, the
+    // cadence comes to rest within about a tenth of a second. Starting, both grow back over the
+    // first steps.
+    const SHRINK_S: f32 = 0.25;
+    const STOP_S: f32 = 0.12;
+    const START_S: f32 = 0.5;
+    w.gait = match w.gait {
+        GaitState::Walking if wanted < stop_below => GaitState::Stopping,
+        GaitState::Stopping if wanted >= start_above => GaitState::Starting,
+        GaitState::Stopping if w.gait_ramp <= 0.0 && settled => GaitState::Standing,
+        GaitState::Standing if wanted >= start_above => GaitState::Starting,
+        GaitState::Starting if w.gait_ramp >= 1.0 && w.stand_blend <= 0.0 => GaitState::Walking,
+        GaitState::Starting if wanted < stop_below => GaitState::Stopping,
+        g => g,
+    };
+    match w.gait {
+        GaitState::Walking => {
+            w.gait_ramp = 1.0;
+            w.stand_blend = 0.0;
+            w.flat_feet = 0.0;
+        }
+        GaitState::Stopping => {
+            w.stand_blend = (w.stand_blend + dt / SHRINK_S).min(1.0);
+            let legs_at_rest = w.leg_scale < 0.02;
+            if w.stand_blend >= 1.0 && legs_at_rest && (both || w.gait_ramp < 1.0) {
+                w.gait_ramp = (w.gait_ramp - dt / STOP_S).max(0.0);
+            }
+            // The feet are pitched flat once the cadence has stopped (the phase, and with it
+            // which feet are down, no longer changes).
+            if w.gait_ramp <= 0.0 {
+                w.flat_feet = (w.flat_feet + dt / SHRINK_S).min(1.0);
+            }
+        }
+        GaitState::Standing => {
+            w.gait_ramp = 0.0;
+            w.stand_blend = 1.0;
+            w.flat_feet = (w.flat_feet + dt / SHRINK_S).min(1.0);
+        }
+        GaitState::Starting => {
+            // First the feet leave their flat stance (each pitching about its support point,
+            // so nothing slides) while the cadence stays at rest (or comes to rest, from a stop
+            // cut short), then the cadence comes up: a foot that lifted off while still pitched
+            // flat would lose that pitch in one frame and jump.
+            w.flat_feet = (w.flat_feet - dt / SHRINK_S).max(0.0);
+            if w.flat_feet > 0.0 {
+                w.gait_ramp = (w.gait_ramp - dt / STOP_S).max(0.0);
+            } else {
+                w.stand_blend = (w.stand_blend - dt / SHRINK_S).max(0.0);
+                w.gait_ramp = (w.gait_ramp + dt / START_S).min(1.0);
+            }
+        }
+    }
+    // Walking on at a slow step while stopping or starting.
+    w.speed_factor.max(match w.gait {
+        GaitState::Walking => 0.0,
+        _ => (stop_below / w.free_speed.max(0.1)).min(1.0),
+    })
+}
+
+/// The legs' swing factor moved towards `stride` while one foot is planted and the other
+/// swings, along a smoothstep over the rest of that swing (so that it gets there by touch-down
+/// and the swinging foot's motion stays smooth); in double support it is kept, so that the
+/// planted feet keep their distance. Before the first frame it takes `stride` at once.
+fn follow_stride(w: &mut Walker, cycle: &GaitCycle, phase: f32, stride: f32) {
+    if !w.started {
+        w.leg_scale = stride;
+        return;
+    }
+    let down = Side::BOTH.map(|side| cycle.support_at(side, phase).is_some());
+    let swinging = match down {
+        [true, false] => Side::Right,
+        [false, true] => Side::Left,
+        _ => {
+            w.swing_seen = 0.0;
+            return;
+        }
+    };
+    let k = match cycle.swing_progress(swinging, phase) {
+        Some(p) => {
+            let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
+            // A new swing begins at 0 (also when no double support was seen between).
+            let from = if p >= w.swing_seen { w.swing_seen } else { 0.0 };
+            let (h0, h1) = (smooth(from), smooth(p));
+            w.swing_seen = p;
+            if h0 < 1.0 {
+                ((h1 - h0) / (1.0 - h0)).clamp(0.0, 1.0)
+            } else {
+                1.0
+            }
+        }
+        // A foot whose stance is not one interval: over about a swing's time.
+        None => (w.time_step / 0.3).min(1.0),
+    };
+    w.leg_scale += (stride - w.leg_scale) * k;
 }
 
 fn wrap_angle(a: f32) -> f32 {
@@ -389,10 +532,12 @@ fn move_feet(
         deformer.flexion_axis(),
         deformer.base_phase(&w.prepared, w.phase),
         w.time_step,
-        cycle.stride() * (1.0 - params.stride_reduction) * w.tempo / cycle.duration(),
+        cycle.stride() * (1.0 - params.stride_reduction) * w.prepared.motion_scale().0 * w.tempo
+            / cycle.duration(),
         ground - cycle.ground_y(),
     )
-    .with_clearance(params.foot_clearance);
+    .with_clearance(params.foot_clearance)
+    .with_stand(w.flat_feet);
     match mode {
         WalkMode::Locked if lock_on => {
             lock.apply(&input, model);
@@ -522,6 +667,13 @@ pub fn animate(
                 let model = &mut s.model;
                 let at = deformer.base_phase(&w.prepared, w.phase);
                 w.cycle_phase = at;
+                // A slower wanted speed shortens the steps (the stride scales with the square
+                // root of the speed factor), taken up while a foot swings; standing brings the
+                // arms to rest.
+                let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
+                let stride = w.gait_factor.sqrt() * (1.0 - smooth(w.stand_blend));
+                follow_stride(w, cycle, at, stride);
+                w.prepared.set_motion_scale(w.leg_scale, stride);
                 deformer.deform_model(cycle, at, &w.prepared, joint_set, &mut s.deform, model);
                 if w.lock.is_none() {
                     place_at_spawn(w, p, cycle, model, &transform);

@@ -136,6 +136,9 @@ pub struct LockInput<'a> {
     /// The swinging foot's height above the floor as a factor of the base pose's
     /// ([`crate::age::AgeParams::foot_clearance`]); 1 leaves the swing as it is.
     pub clearance: f32,
+    /// How far the walker is standing (0 walking, 1 standing): planted feet are pitched flat
+    /// onto the floor and held at their flat heights, by this fraction.
+    pub stand: f32,
 }
 
 impl<'a> LockInput<'a> {
@@ -160,6 +163,28 @@ impl<'a> LockInput<'a> {
             travel_velocity,
             height_bias,
             clearance: 1.0,
+            stand: 0.0,
+        }
+    }
+
+    /// The same with `stand` (0 walking … 1 standing, see [`LockInput::stand`]).
+    pub fn with_stand(mut self, stand: f32) -> LockInput<'a> {
+        self.stand = if stand.is_finite() {
+            stand.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        self
+    }
+
+    /// The height a planted foot's support point is held at: the base pose's, blended towards
+    /// its flat height by [`LockInput::stand`] (model space, before the height bias).
+    pub fn support_height(&self, side: Side, support: Support) -> f32 {
+        let h = self.base_heights.support(side, support);
+        if self.stand > 0.0 {
+            h + (self.base.flat_height(side, support) - h) * self.stand
+        } else {
+            h
         }
     }
 
@@ -235,6 +260,12 @@ impl FootLock {
             yaw_release: [Fade::default(); 2],
             fresh: true,
         }
+    }
+
+    /// Whether the body has taken up the last change of pivot (its handover and height fades
+    /// have run out): with the pose held still, the body then stays still.
+    pub fn is_settled(&self) -> bool {
+        self.handover.t >= HANDOVER_S && self.settle.t >= HANDOVER_S
     }
 
     /// World position of the model-space origin.
@@ -371,6 +402,9 @@ impl FootLock {
     pub fn apply(&mut self, input: &LockInput, model: &mut ModelPose) {
         let base = input.base;
         self.hold_foot_yaw(input, model);
+        if input.stand > 0.0 {
+            flatten_planted_feet(input, model);
+        }
         let before = self.selector.current();
         let (pivot, mut changed) =
             self.selector
@@ -437,7 +471,7 @@ impl FootLock {
                 let hp = self.heading * p + d;
                 self.offset.x = self.anchor.x - hp.x;
                 self.offset.z = self.anchor.z - hp.z;
-                let target_y = input.base_heights.support(pv.side, pv.support) + input.height_bias;
+                let target_y = input.support_height(pv.side, pv.support) + input.height_bias;
                 let raw_y = target_y - (p.y + d.y);
                 if changed && let Some((y, vy)) = self.last_height {
                     // Continue the body's height as it was moving; fade the difference out.
@@ -472,7 +506,7 @@ impl FootLock {
             let shift_model = match input.support[i] {
                 Some(s) => {
                     let w = self.to_world(base.support_point(model, side, s));
-                    let ground = input.base_heights.support(side, s) + input.height_bias;
+                    let ground = input.support_height(side, s) + input.height_bias;
                     // Horizontal position held from the plant (a heel-to-toe switch keeps the
                     // hold's displacement, so nothing pops); height as in the base pose now.
                     let was_held = self.held[i].is_some();
@@ -604,6 +638,49 @@ fn pitch_onto_floor(
     let ankle = model.positions[chain.joints[2]];
     two_bone_ik(model, chain, centre + r * (ankle - centre), axis);
     turn_end(model, chain, r);
+}
+
+/// Pitches each planted foot about its support point, by [`LockInput::stand`] of the way, so
+/// that its heel and ball stand level (flat on the floor), the leg following by IK.
+fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose) {
+    let base = input.base;
+    let axis = input.flexion_axis.normalize_or(Vec3::X);
+    for (i, side) in Side::BOTH.into_iter().enumerate() {
+        let Some(support) = input.support[i] else {
+            continue;
+        };
+        let heel = base.support_point(model, side, Support::Heel);
+        let ball = base.support_point(model, side, Support::Toe);
+        let flat_rise =
+            base.flat_height(side, Support::Toe) - base.flat_height(side, Support::Heel);
+        let v = ball - heel;
+        let along = (v - axis * axis.dot(v)).length();
+        if along < 1e-4 {
+            continue;
+        }
+        // The foot's pitch now and when flat (its ball is that much above its heel then).
+        let now = (v.y / along).clamp(-1.0, 1.0).asin();
+        let flat = (flat_rise / along).clamp(-1.0, 1.0).asin();
+        // A positive turn about the flexion axis (`up × forward`) lowers the ball of a foot
+        // pointing forward.
+        let forward = axis.cross(Vec3::Y);
+        let sign = if v.dot(forward) >= 0.0 { 1.0 } else { -1.0 };
+        let turn = (now - flat) * input.stand * sign;
+        if turn.abs() < 1e-6 || !turn.is_finite() {
+            continue;
+        }
+        let r = Quat::from_axis_angle(axis, turn);
+        let centre = base.support_point(model, side, support);
+        let chain = base.leg_chain(side);
+        let ankle = model.positions[chain.joints[2]];
+        two_bone_ik(
+            model,
+            chain,
+            centre + r * (ankle - centre),
+            input.flexion_axis,
+        );
+        turn_end(model, chain, r);
+    }
 }
 
 /// The lower of a foot's heel and ball (toe joint) points, model space.

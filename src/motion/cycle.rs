@@ -197,6 +197,9 @@ pub struct GaitCycle {
     heel_local: [Vec3; 2],
     ground_y: f32,
     base_heights: Vec<BaseHeights>,
+    /// Per foot, per support point (heel, toe): its lowest height over the cycle, the height it
+    /// has with the foot flat on the ground.
+    flat_heights: [[f32; 2]; 2],
     legs: [LegChain; 2],
     foot_reach: [f32; 2],
     source_start: usize,
@@ -398,6 +401,7 @@ impl GaitCycle {
             heel_local: [contacts.left.heel_local, contacts.right.heel_local],
             ground_y: 0.0,
             base_heights: Vec::with_capacity(n),
+            flat_heights: [[0.0; 2]; 2],
             legs: Side::BOTH.map(|side| {
                 let s = joints.side(side);
                 LegChain::new(clip.skeleton(), [s.hip, s.knee, s.ankle])
@@ -419,9 +423,23 @@ impl GaitCycle {
             .iter()
             .map(|h| h.lowest)
             .fold(f32::INFINITY, f32::min);
+        base.flat_heights = [0, 1].map(|i| {
+            [0, 1].map(|k| {
+                heights
+                    .iter()
+                    .map(|h| h.support[i][k])
+                    .fold(f32::INFINITY, f32::min)
+            })
+        });
         base.base_heights = heights;
         base.foot_reach = Side::BOTH.map(|side| base.compute_foot_reach(side));
         base
+    }
+
+    /// The height of one foot's support point with the foot flat on the ground: its lowest over
+    /// the cycle (model space, m).
+    pub fn flat_height(&self, side: Side, support: Support) -> f32 {
+        self.flat_heights[side_index(side)][usize::from(support == Support::Toe)]
     }
 
     /// The skeleton (metres).

@@ -1,0 +1,172 @@
+//! The gait obeys a wanted speed: slowed by `WalkSteering::speed_factor`, an agent shortens its
+//! steps and slows its cadence together (both measured from its feet), stops on both feet below
+//! a walking speed and starts again, its planted feet locked throughout (the independent check).
+
+mod common;
+
+use agewalk::ecs::{AgeWalk, GaitState, WalkSteering, Walker, WalkerPose};
+use bevy::prelude::*;
+use common::{JUMP_BOUND_M, SLIDE_BOUND_M, max_second_difference, shipped};
+
+const DT: f32 = 1.0 / 60.0;
+
+/// Touch-downs of each foot found from the output joints: a heel point coming to rest low after
+/// moving (lower than 1 cm over its lowest, slower than 0.1 m/s).
+#[derive(Default)]
+struct Steps {
+    last: [Option<Vec3>; 2],
+    lowest: [f32; 2],
+    down: [bool; 2],
+    /// (time, foot, position)
+    touchdowns: Vec<(f32, usize, Vec3)>,
+}
+
+impl Steps {
+    fn observe(&mut self, t: f32, heels: [Vec3; 2]) {
+        for (i, p) in heels.into_iter().enumerate() {
+            let v = self.last[i].map_or(f32::INFINITY, |q| {
+                Vec2::new(p.x - q.x, p.z - q.z).length() / DT
+            });
+            if self.last[i].is_none() {
+                self.lowest[i] = p.y;
+            }
+            self.lowest[i] = self.lowest[i].min(p.y);
+            let down = p.y < self.lowest[i] + 0.01 && v < 0.1;
+            if down && !self.down[i] && t > 1.5 {
+                self.touchdowns.push((t, i, p));
+            }
+            self.down[i] = down;
+            self.last[i] = Some(p);
+        }
+    }
+
+    /// Mean stride (m) and cadence (steps/min) from successive touch-downs of the same foot.
+    fn stride_and_cadence(&self) -> (f32, f32) {
+        let (mut lengths, mut times) = (Vec::new(), Vec::new());
+        for foot in 0..2 {
+            let own: Vec<_> = self.touchdowns.iter().filter(|t| t.1 == foot).collect();
+            for w in own.windows(2) {
+                lengths.push(Vec2::new(w[1].2.x - w[0].2.x, w[1].2.z - w[0].2.z).length());
+                times.push(w[1].0 - w[0].0);
+            }
+        }
+        let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len().max(1) as f32;
+        (mean(&lengths), 120.0 / mean(&times))
+    }
+}
+
+fn heels(app: &App, e: Entity) -> [Vec3; 2] {
+    let pose = app.world().get::<WalkerPose>(e).unwrap();
+    let p = agewalk::ecs::feet::foot_points(shipped(), pose, 1.0);
+    [p[0], p[2]]
+}
+
+fn walk_at(factor: f32) -> (f32, f32, f32, f32) {
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let e = app
+        .world_mut()
+        .spawn((
+            AgeWalk::from_age(40.0),
+            WalkSteering {
+                speed_factor: factor,
+                ..default()
+            },
+            Transform::default(),
+        ))
+        .id();
+    let mut steps = Steps::default();
+    for f in 0..900 {
+        app.update();
+        steps.observe(f as f32 * DT, heels(&app, e));
+    }
+    let (stride, cadence) = steps.stride_and_cadence();
+    let w = app.world().get::<Walker>(e).unwrap();
+    (stride, cadence, w.speed(), w.free_speed())
+}
+
+#[test]
+fn a_slowed_walker_shortens_its_steps_and_slows_its_cadence_together() {
+    let (s1, c1, v1, free) = walk_at(1.0);
+    let (s2, c2, v2, _) = walk_at(0.5);
+    println!(
+        "free: stride {s1:.3} m, cadence {c1:.1}/min, {v1:.3} m/s (predicted {free:.3}); at 0.5: stride {s2:.3} m, cadence {c2:.1}/min, {v2:.3} m/s"
+    );
+    assert!(
+        (v1 - free).abs() < 0.05 * free,
+        "the free speed is predicted: {v1} vs {free}"
+    );
+    assert!((v2 / v1 - 0.5).abs() < 0.05, "speed ratio {}", v2 / v1);
+    let root = 0.5f32.sqrt();
+    assert!(
+        (s2 / s1 - root).abs() < 0.08,
+        "stride ratio {} (√0.5 = {root:.3})",
+        s2 / s1
+    );
+    assert!(
+        (c2 / c1 - root).abs() < 0.08,
+        "cadence ratio {} (√0.5 = {root:.3})",
+        c2 / c1
+    );
+}
+
+#[test]
+fn a_walker_stops_on_both_feet_and_starts_again_with_its_feet_planted() {
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let e = app
+        .world_mut()
+        .spawn((AgeWalk::from_age(70.0), Transform::default()))
+        .id();
+    let pelvis = shipped().cycle().joints().pelvis;
+    let mut trail = Vec::new();
+    let mut states = Vec::new();
+    let mut stood_still = 0usize;
+    let mut last_ground: Option<Vec3> = None;
+    let report = common::run_watching_feet(&mut app, 900, |app, f| {
+        // Slowed to a stop for 4 s, then free again.
+        let factor = if (200..440).contains(&f) { 0.0 } else { 1.0 };
+        app.world_mut()
+            .get_mut::<WalkSteering>(e)
+            .unwrap()
+            .speed_factor = factor;
+        let w = app.world().get::<Walker>(e).unwrap();
+        states.push(w.gait_state());
+        let g = app.world().get::<Transform>(e).unwrap().translation;
+        if w.gait_state() == GaitState::Standing {
+            if let Some(l) = last_ground {
+                assert!((g - l).length() < 1e-4, "frame {f}: a standing agent moved");
+            }
+            stood_still += 1;
+            // Both feet planted, side by side: both heels on the ground (once the feet have
+            // been pitched flat, over the first quarter second), close together.
+            let [l, r] = heels(app, e);
+            if stood_still > 20 {
+                assert!(
+                    l.y.max(r.y) < 0.02,
+                    "frame {f}: heels at {} and {}",
+                    l.y,
+                    r.y
+                );
+            }
+            let apart = Vec2::new(l.x - r.x, l.z - r.z).length();
+            assert!(apart < 0.3, "frame {f}: the heels stand {apart:.2} m apart");
+        }
+        last_ground = Some(g);
+        if f >= 10 {
+            trail.push(app.world().get::<WalkerPose>(e).unwrap().world.positions[pelvis]);
+        }
+    });
+    println!("stood {stood_still} frames; {report:?}");
+    // The stop window is 4 s; slowing, the last short steps and the stop take about 2 s.
+    assert!(stood_still > 90, "the agent stood {stood_still} frames");
+    assert!(states.contains(&GaitState::Starting));
+    assert_eq!(*states.last().unwrap(), GaitState::Walking);
+    assert!(app.world().get::<Walker>(e).unwrap().speed() > 0.8);
+    assert!(
+        report.worst_slide_m <= SLIDE_BOUND_M,
+        "a planted foot slid {:.3} mm",
+        report.worst_slide_m * 1e3
+    );
+    let jump = max_second_difference(&trail);
+    println!("pelvis second difference {:.2} mm", jump * 1e3);
+    assert!(jump <= JUMP_BOUND_M, "{:.2} mm", jump * 1e3);
+}

@@ -4,8 +4,13 @@
 //!
 //! ```sh
 //! cargo run --release --features demo --example crowd -- [--agents N] [--seed S] [--clip FILE.bvh]
-//!     [--screenshot OUT.png --frames K] [--no-overlay]
+//!     [--screenshot OUT.png --frames K] [--no-overlay] [--scenario NAME] [--record DIR]
 //! ```
+//!
+//! `--scenario` loads one of the standard pedestrian scenarios (rimea1, ring, rimea6, rimea7,
+//! counterflow, bottleneck, plaza; see `agewalk scenario`) instead of the plaza; `--record DIR`
+//! steps a fixed 1/60 s per frame and, on exit, writes `DIR/trajectories.txt` (PedPy's format)
+//! and `DIR/agent_ID.bvh` for the first `--record-agents` agents.
 //!
 //! Camera: the free camera (WASD/arrows to move, hold the left mouse button and drag to look,
 //! scroll to change speed); left click picks an agent (its window shows and edits its walk); F
@@ -29,9 +34,22 @@ use clap::Parser;
 #[derive(Parser, Debug, Clone, Resource)]
 #[command(about = "A plaza of mixed-age walkers")]
 struct Args {
-    /// Number of agents.
-    #[arg(long, default_value_t = 400)]
-    agents: usize,
+    /// Number of agents (the plaza's default: 400; a scenario's: its own).
+    #[arg(long)]
+    agents: Option<usize>,
+    /// A standard scenario instead of the plaza: rimea1, ring, rimea6, rimea7, counterflow,
+    /// bottleneck or plaza.
+    #[arg(long)]
+    scenario: Option<agewalk::crowd::scenario::ScenarioKind>,
+    /// The ring scenario's density (persons/m²).
+    #[arg(long)]
+    density: Option<f32>,
+    /// Record the walk into this folder (trajectories.txt and agent_ID.bvh), written on exit.
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
+    /// How many agents get a BVH when recording.
+    #[arg(long, default_value_t = 10)]
+    record_agents: usize,
     /// Seed of every random choice.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -70,6 +88,24 @@ fn main() -> AppExit {
             return AppExit::from_code(2);
         }
     };
+    let scene = match args.scenario {
+        Some(kind) => {
+            let options = agewalk::crowd::scenario::ScenarioOptions {
+                agents: args.agents,
+                density: args.density,
+                seed: args.seed,
+                ..default()
+            };
+            match agewalk::crowd::scenario::build(kind, &options) {
+                Ok(s) => Some(s),
+                Err(e) => {
+                    eprintln!("crowd: {e}");
+                    return AppExit::from_code(2);
+                }
+            }
+        }
+        None => None,
+    };
     let mut app = App::new();
     app.add_plugins(agewalk::render::demo_plugins("agewalk crowd"))
         .insert_resource(WinitSettings::continuous())
@@ -81,7 +117,7 @@ fn main() -> AppExit {
             FreeCameraPlugin,
         ))
         .insert_resource(CrowdConfig {
-            agents: args.agents,
+            agents: args.agents.unwrap_or(400),
             seed: args.seed,
             ..default()
         })
@@ -90,6 +126,16 @@ fn main() -> AppExit {
         .add_systems(Update, (follow_toggle, follow, preselect))
         .add_plugins(ScreenshotPlugin);
     agewalk::ecs::share_clip(&mut app, clip);
+    if let Some(scene) = &scene {
+        agewalk::crowd::run::spawn_scene(app.world_mut(), scene);
+    }
+    if let Some(dir) = &args.record {
+        app.add_plugins(agewalk::crowd::record::RecordPlugin {
+            dir: dir.clone(),
+            keep: args.record_agents,
+            fps: 60.0,
+        });
+    }
     if let Some(m) = message {
         app.insert_resource(OverlayMessage(m));
     }
@@ -182,9 +228,27 @@ fn scene(
     mut materials: ResMut<Assets<StandardMaterial>>,
     mut images: ResMut<Assets<Image>>,
     config: Res<CrowdConfig>,
+    dynamics: Res<agewalk::crowd::CrowdDynamics>,
     args: Res<Args>,
 ) {
-    let size = config.half_size * 2.0 + 10.0;
+    // The ground covers the plaza and every wall, with a margin.
+    let reach = dynamics
+        .walls
+        .segments()
+        .iter()
+        .flat_map(|s| [s.a.abs().max_element(), s.b.abs().max_element()])
+        .fold(config.half_size, f32::max);
+    let size = reach * 2.0 + 10.0;
+    // A scenario's camera frames its walls.
+    let scenario_view = args
+        .scenario
+        .filter(|k| *k != agewalk::crowd::scenario::ScenarioKind::Plaza)
+        .and_then(|_| {
+            let segs = dynamics.walls.segments();
+            let lo = segs.iter().map(|s| s.a.min(s.b)).reduce(Vec2::min)?;
+            let hi = segs.iter().map(|s| s.a.max(s.b)).reduce(Vec2::max)?;
+            Some(((lo + hi) * 0.5, (hi - lo).max_element()))
+        });
     let tiles = size / 4.0; // the texture (8 × 8 squares) repeats every 4 m: 0.5 m squares
     let mut plane = Plane3d::default().mesh().size(size, size).build();
     if let Some(bevy::mesh::VertexAttributeValues::Float32x2(uvs)) =
@@ -203,26 +267,41 @@ fn scene(
             ..default()
         })),
     ));
-    // Benches at the plaza's edges.
-    let bench = meshes.add(Cuboid::new(3.0, 0.45, 0.6));
+    // Benches (the plaza) or walls (a scenario), from the obstacles the crowd avoids.
     let wood = materials.add(StandardMaterial {
         base_color: Color::srgb(0.45, 0.3, 0.18),
         ..default()
     });
-    let h = config.half_size + 2.0;
-    for (x, z, r) in [
-        (0.0, h, 0.0),
-        (0.0, -h, 0.0),
-        (h, 0.0, std::f32::consts::FRAC_PI_2),
-        (-h, 0.0, std::f32::consts::FRAC_PI_2),
-        (8.0, h, 0.0),
-        (-8.0, -h, 0.0),
-    ] {
-        commands.spawn((
-            Mesh3d(bench.clone()),
-            MeshMaterial3d(wood.clone()),
-            Transform::from_xyz(x, 0.225, z).with_rotation(Quat::from_rotation_y(r)),
-        ));
+    if args
+        .scenario
+        .is_none_or(|k| k == agewalk::crowd::scenario::ScenarioKind::Plaza)
+    {
+        let bench = meshes.add(Cuboid::new(3.0, 0.45, 0.6));
+        for (c, _, angle) in agewalk::crowd::plaza_benches(config.half_size) {
+            commands.spawn((
+                Mesh3d(bench.clone()),
+                MeshMaterial3d(wood.clone()),
+                // The footprint's angle is counter-clockwise in ground (x, y) = Bevy (X, Z):
+                // a turn about +Y by minus that angle.
+                Transform::from_xyz(c.x, 0.225, c.y).with_rotation(Quat::from_rotation_y(-angle)),
+            ));
+        }
+    } else {
+        let wall = materials.add(StandardMaterial {
+            base_color: Color::srgb(0.55, 0.55, 0.6),
+            ..default()
+        });
+        for seg in dynamics.walls.segments() {
+            let d = seg.b - seg.a;
+            let mid = (seg.a + seg.b) * 0.5;
+            commands.spawn((
+                Mesh3d(meshes.add(Cuboid::new(d.length() + 0.1, 1.2, 0.1))),
+                MeshMaterial3d(wall.clone()),
+                // The box's length along X turned onto the segment (ground y is Bevy Z).
+                Transform::from_xyz(mid.x, 0.6, mid.y)
+                    .with_rotation(Quat::from_rotation_y(-d.y.atan2(d.x))),
+            ));
+        }
     }
     commands.spawn((
         DirectionalLight {
@@ -245,7 +324,10 @@ fn scene(
     });
     commands.spawn((
         Camera3d::default(),
-        if args.close {
+        if let Some((centre, extent)) = scenario_view {
+            Transform::from_xyz(centre.x, extent * 0.7 + 4.0, centre.y + extent * 0.8 + 4.0)
+                .looking_at(Vec3::new(centre.x, 0.0, centre.y), Vec3::Y)
+        } else if args.close {
             Transform::from_xyz(0.0, 4.0, 9.0).looking_at(Vec3::new(0.0, 0.5, 0.0), Vec3::Y)
         } else {
             Transform::from_xyz(0.0, 16.0, 30.0).looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::Y)

@@ -4,7 +4,10 @@
 //! - `agewalk cycle FILE.bvh -o OUT.bvh [--cycles N]`: the extracted base cycle as BVH;
 //! - `agewalk age FILE.bvh -o OUT.bvh [--age Y] [--posture ...]`: the walk of an older person;
 //! - `agewalk soak [FILE.bvh] [--agents N] [--hours H | --minutes M]`: a long headless crowd run
-//!   that checks planted feet, bounds, accumulators and memory.
+//!   that checks planted feet, bounds, accumulators and memory;
+//! - `agewalk scenario NAME [--agents N] [--density D] [--seconds T] [--seed S] [--record DIR]`:
+//!   a standard pedestrian scenario (rimea1, ring, rimea6, rimea7, counterflow, bottleneck,
+//!   plaza), its figures and whether its criterion holds.
 //!
 //! Exit codes: 0 success; 2 bad input (a missing, empty, binary, malformed or non-walk file,
 //! bad parameters or arguments), with one line on stderr naming the file and the problem;
@@ -84,6 +87,9 @@ enum Command {
     /// Walk a headless crowd for a long simulated time and check that planted feet hold,
     /// positions stay finite and on the plaza, the phase does not drift and memory does not grow.
     Soak(SoakArgs),
+    /// Walk a standard pedestrian scenario headless (rimea1, ring, rimea6, rimea7, counterflow,
+    /// bottleneck, plaza), print its figures and whether its criterion holds (exit 0 or 1).
+    Scenario(ScenarioArgs),
     /// Write the extracted base gait cycle as BVH (in metres).
     Cycle {
         #[command(flatten)]
@@ -119,6 +125,42 @@ struct SoakArgs {
     /// Largest planted-foot drift that passes, millimetres.
     #[arg(long, default_value_t = 0.5)]
     drift_mm: f32,
+}
+
+#[derive(clap::Args)]
+struct ScenarioArgs {
+    /// rimea1, ring, rimea6, rimea7, counterflow, bottleneck or plaza.
+    name: agewalk::crowd::scenario::ScenarioKind,
+    /// A BVH walk (default: the shipped CMU walk).
+    #[arg(long)]
+    clip: Option<PathBuf>,
+    /// Number of agents (the scenario's own by default; for the ring it sets the density).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    agents: Option<u32>,
+    /// The ring's density, persons per square metre (default: all of 0.5, 1, 2, 3 and 4).
+    #[arg(long)]
+    density: Option<f32>,
+    /// Simulated seconds (the scenario's own by default).
+    #[arg(long)]
+    seconds: Option<f32>,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Ages drawn uniformly from a range, e.g. `--ages 20-80`.
+    #[arg(long, value_name = "FROM-TO")]
+    ages: Option<String>,
+    /// Write `DIR/trajectories.txt` (PedPy's format) and `DIR/agent_ID.bvh`.
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
+    /// How many agents (the lowest ids) get a BVH of their walk.
+    #[arg(long, default_value_t = 10)]
+    record_agents: usize,
+    /// Simulation frames per second.
+    #[arg(long, default_value_t = 60.0)]
+    fps: f32,
+    /// Compute threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 #[derive(clap::Args)]
@@ -205,6 +247,7 @@ fn main() -> ExitCode {
         } => cycle(&clip, &output, cycles as usize),
         Command::Age(args) => age(&args),
         Command::Soak(args) => soak(&args),
+        Command::Scenario(args) => scenario(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -212,6 +255,119 @@ fn main() -> ExitCode {
             eprintln!("agewalk: {}", e.message);
             ExitCode::from(e.code)
         }
+    }
+}
+
+/// `--ages 20-80` as a range.
+fn parse_ages(text: &str) -> Result<(f32, f32), String> {
+    let bad = || format!("--ages wants FROM-TO in years, e.g. 20-80; got {text:?}");
+    let (a, b) = text.split_once('-').ok_or_else(bad)?;
+    let a: f32 = a.trim().parse().map_err(|_| bad())?;
+    let b: f32 = b.trim().parse().map_err(|_| bad())?;
+    Ok((a, b))
+}
+
+fn scenario(args: &ScenarioArgs) -> Result<(), Failure> {
+    use agewalk::crowd::scenario::{self, RING_DENSITIES, ScenarioKind, ScenarioOptions};
+    use agewalk::crowd::{record, run};
+    let path = args
+        .clip
+        .clone()
+        .unwrap_or_else(|| agewalk::asset_path(agewalk::SHIPPED_CLIP));
+    if !(args.fps.is_finite() && (10.0..=240.0).contains(&args.fps)) {
+        return Err(format!("--fps must be between 10 and 240, not {}", args.fps).into());
+    }
+    let ages = args.ages.as_deref().map(parse_ages).transpose()?;
+    let clip = agewalk::ecs::BaseClip::from_file(&path).map_err(|e| e.to_string())?;
+    // The ring without a density or count walks the whole fundamental diagram.
+    let densities: Vec<Option<f32>> =
+        if args.name == ScenarioKind::Ring && args.density.is_none() && args.agents.is_none() {
+            RING_DENSITIES.iter().map(|d| Some(*d)).collect()
+        } else {
+            vec![args.density]
+        };
+    let several = densities.len() > 1;
+    let mut all_ok = true;
+    let mut curve: Vec<(f32, f32, f32)> = Vec::new();
+    let mut free = Vec::new();
+    for density in densities {
+        let options = ScenarioOptions {
+            agents: args.agents.map(|n| n as usize),
+            density,
+            seconds: args.seconds,
+            seed: args.seed,
+            ages,
+        };
+        let scene = scenario::build(args.name, &options).map_err(|e| e.to_string())?;
+        let run_options = run::RunOptions {
+            fps: args.fps,
+            keep_joints: if args.record.is_some() {
+                args.record_agents
+            } else {
+                0
+            },
+            threads: args.threads,
+        };
+        eprintln!(
+            "scenario {}: {} agents, {} s{}",
+            args.name,
+            if scene.spawns.is_empty() {
+                scene.plaza_agents
+            } else {
+                scene.spawns.len()
+            },
+            scene.seconds,
+            density.map_or(String::new(), |d| format!(", density {d} /m2"))
+        );
+        let outcome = run::run(&scene, clip.clone(), &run_options);
+        let report = run::evaluate(&scene, &outcome);
+        if several {
+            println!("# density {:.1} /m2", density.unwrap_or(0.0));
+        }
+        println!("{report}");
+        all_ok &= report.passed();
+        free.push(outcome.free_speeds.iter().sum::<f32>() / outcome.ids.len().max(1) as f32);
+        if let (Some(d), Some(v)) = (scene.density, report.get("speed ratio")) {
+            curve.push((
+                d,
+                v.parse().unwrap_or(f32::NAN),
+                agewalk::crowd::weidmann_ratio(d),
+            ));
+        }
+        if let Some(dir) = &args.record {
+            let dir = if several {
+                dir.join(format!("density_{:.1}", density.unwrap_or(0.0)))
+            } else {
+                dir.clone()
+            };
+            let files = record::write(&dir, &outcome).map_err(|e| Failure::other(e.to_string()))?;
+            eprintln!("recorded {} files in {}", files.len(), dir.display());
+        }
+    }
+    if several {
+        println!("# fundamental diagram: density /m2, speed / free speed, Weidmann");
+        for (d, v, w) in &curve {
+            println!("{d:.1} {v:.3} {w:.3}");
+        }
+        let falls = curve.windows(2).all(|w| w[1].1 < w[0].1);
+        println!(
+            "{} speed falls with density",
+            if falls { "ok  " } else { "FAIL" }
+        );
+        all_ok &= falls;
+        println!(
+            "free speed: {:.3} m/s",
+            free.iter().sum::<f32>() / free.len().max(1) as f32
+        );
+        println!("criterion: {}", if all_ok { "holds" } else { "fails" });
+    }
+    if all_ok {
+        Ok(())
+    } else {
+        Err(Failure::other(format!(
+            "scenario {}: the criterion fails",
+            args.name
+        )))
     }
 }
 

@@ -8,25 +8,38 @@
 //! | [`AgeMix`] | weights per decade, 20s to 90s, with presets |
 //! | [`CrowdAgent`] | component: the agent's age, goal and random stream |
 //!
-//! Steering is ours (no avoidance crate fits Bevy 0.19 and glam 0.32 without a version split): each
-//! agent heads for its goal, pushed aside by neighbours within [`AVOID_RADIUS`] (found through a
-//! uniform grid) and by those it would pass within 0.9 m of in the next 1.5 s, and slows its cadence
-//! (down to 50 %) when someone is close ahead. Speed otherwise stays
-//! the gait's own: steering only sets the desired heading and nudges the tempo; the stance lock makes
-//! the travel.
+//! | [`CrowdDynamics`] | resource: the avoidance model's parameters, walls, turn rate |
+//! | [`Goal`] | component: a route or circuit instead of the plaza's random goals |
+//!
+//! Agents avoid each other and the walls by the collision-free speed model of Tordeux et al.
+//! (2016) ([`avoidance`]): it gives each agent a direction and a wanted speed at most its free
+//! (age) speed, and the walk meets the speed by shortening its steps and slowing its cadence
+//! together ([`WalkSteering::speed_factor`]), stopping on both feet in a jam. Walls are
+//! segments ([`geometry`]); routes are waypoints ([`route`]). The stance lock makes the travel,
+//! so the feet stay planted whatever the model asks.
 
+pub mod avoidance;
+pub mod geometry;
+pub mod record;
+pub mod route;
+pub mod run;
+pub mod scenario;
+pub mod separation;
 pub mod soak;
 
 use bevy::prelude::*;
+use glam::Vec2;
+
+pub use avoidance::{Avoidance, BODY_RADIUS_M, Pedestrian, SpeedModel, Wish, weidmann_ratio};
+pub use geometry::{Segment, Walls};
+pub use route::{Destination, Route};
+pub use separation::SEPARATION_RADIUS_M;
 
 use crate::age::Sex;
 use crate::ecs::{AgeSpec, AgeWalk, AgeWalkSystems, WalkSteering, Walker};
 
 /// Decades of the age mix: 20s, 30s, … 90s.
 pub const DECADES: [u32; 8] = [20, 30, 40, 50, 60, 70, 80, 90];
-
-/// Neighbours closer than this push an agent aside (m).
-pub const AVOID_RADIUS: f32 = 1.5;
 
 /// Relative weights of the decades 20s–90s.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -161,6 +174,7 @@ pub struct CrowdPlugin;
 impl Plugin for CrowdPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<CrowdConfig>()
+            .init_resource::<CrowdDynamics>()
             .configure_sets(
                 Update,
                 (CrowdSystems::Populate, CrowdSystems::Steer)
@@ -248,6 +262,7 @@ pub fn populate(
     config: Res<CrowdConfig>,
     clip: crate::ecs::SharedClip,
     mut agents: Query<(Entity, &mut CrowdAgent, &mut AgeWalk)>,
+    dynamics: Option<Res<CrowdDynamics>>,
     mut last: Local<Option<CrowdConfig>>,
 ) {
     let model = clip.get().map(|b| &b.age_model);
@@ -284,7 +299,18 @@ pub fn populate(
             continue;
         }
         let (age, sex, mut rng) = person(&config, index);
-        let start = random_point(&mut rng, config.half_size * 0.9);
+        // A start clear of the walls (benches), redrawn a few times if need be.
+        let mut start = random_point(&mut rng, config.half_size * 0.9);
+        for _ in 0..16 {
+            let clear = dynamics
+                .as_ref()
+                .and_then(|d| d.walls.nearest(start))
+                .is_none_or(|(_, d)| d > 0.6);
+            if clear {
+                break;
+            }
+            start = random_point(&mut rng, config.half_size * 0.9);
+        }
         let goal = random_point(&mut rng, config.half_size * 0.9);
         let to = goal - start;
         let heading = to.x.atan2(to.y);
@@ -306,99 +332,245 @@ pub fn populate(
     }
 }
 
+/// Which steering the crowd uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Steering {
+    /// The former rule ([`separation`]): headings only (separation and look-ahead) and a
+    /// cadence cut when someone is close ahead; no walls, never stops. The plaza's default
+    /// while the speed model's coupling to the walk is finished (see `docs/CROWD.md`: with it,
+    /// stops and starts in dense crowds still let a planted foot slide up to about 2.8 mm in a
+    /// frame, over the 0.5 mm bound).
+    #[default]
+    Separation,
+    /// The collision-free speed model ([`avoidance`]) with walls: a heading and a wanted
+    /// speed, which the walk meets by shorter, slower steps and by stopping. The scenarios use
+    /// it.
+    SpeedModel,
+}
+
+/// How the crowd avoids: the steering, the speed model's parameters, the walls, and how fast
+/// agents may turn. A resource; change it at any time (scenarios set their walls here).
+#[derive(Resource, Clone, Debug)]
+pub struct CrowdDynamics {
+    /// Which steering.
+    pub steering: Steering,
+    /// The collision-free speed model's parameters.
+    pub model: SpeedModel,
+    /// Walls and obstacles (the plaza's benches by default).
+    pub walls: Walls,
+    /// Body radius of an agent of the clip's height (m); a [`crate::ecs::Stature`] scales it.
+    pub radius: f32,
+    /// The agents' fastest turn (radians per second), written into their [`WalkSteering`].
+    pub turn_rate: f32,
+}
+
+impl Default for CrowdDynamics {
+    fn default() -> CrowdDynamics {
+        let model = SpeedModel::default();
+        CrowdDynamics {
+            steering: Steering::default(),
+            walls: Walls::new(
+                plaza_obstacles(CrowdConfig::default().half_size),
+                model.cutoff,
+            ),
+            model,
+            radius: BODY_RADIUS_M,
+            turn_rate: CROWD_TURN_RATE,
+        }
+    }
+}
+
+impl CrowdDynamics {
+    /// The speed model with its defaults and `walls`.
+    pub fn with_walls(walls: Vec<Segment>) -> CrowdDynamics {
+        let model = SpeedModel::default();
+        CrowdDynamics {
+            steering: Steering::SpeedModel,
+            walls: Walls::new(walls, model.cutoff),
+            model,
+            ..CrowdDynamics::default()
+        }
+    }
+}
+
+/// How fast crowd agents may turn (rad/s, about 115°/s): a person sidesteps an oncoming walker
+/// within a step. Still about the planted foot, so the feet stay locked.
+pub const CROWD_TURN_RATE: f32 = 2.0;
+
+/// The plaza's benches, 3 × 0.6 m, as obstacles: four round the centre and two at the edges
+/// (ground coordinates; centre, size, angle), for the demo to draw and the model to avoid.
+pub fn plaza_benches(half_size: f32) -> Vec<(Vec2, Vec2, f32)> {
+    let e = half_size * 0.6;
+    let size = Vec2::new(3.0, 0.6);
+    vec![
+        (Vec2::new(6.0, 0.0), size, std::f32::consts::FRAC_PI_2),
+        (Vec2::new(-6.0, 0.0), size, std::f32::consts::FRAC_PI_2),
+        (Vec2::new(0.0, 6.0), size, 0.0),
+        (Vec2::new(0.0, -6.0), size, 0.0),
+        (Vec2::new(e, e), size, std::f32::consts::FRAC_PI_4),
+        (Vec2::new(-e, -e), size, std::f32::consts::FRAC_PI_4),
+    ]
+}
+
+/// The benches' footprints as wall segments.
+pub fn plaza_obstacles(half_size: f32) -> Vec<Segment> {
+    plaza_benches(half_size)
+        .into_iter()
+        .flat_map(|(c, size, angle)| geometry::rectangle(c, size, angle))
+        .collect()
+}
+
+/// An agent with somewhere to go other than the plaza's random goals (a scenario's route or
+/// circuit). Agents with a [`CrowdAgent`] wander; agents with a `Goal` follow it; both avoid
+/// each other and the walls.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct Goal(pub Destination);
+
 /// Reused buffers of [`steer`], so steering allocates nothing per frame once warm.
 #[derive(Default)]
 pub struct SteerScratch {
-    state: Vec<(Vec2, Vec2)>,
-    grid: std::collections::HashMap<(i32, i32), Vec<usize>>,
+    agents: Vec<Pedestrian>,
+    wishes: Vec<Wish>,
+    avoidance: Avoidance,
+    rule: separation::SeparationRule,
+    positions: Vec<Vec2>,
+    facings: Vec<Vec2>,
+    goals: Vec<Vec2>,
+    rule_out: Vec<(Vec2, f32)>,
 }
 
-/// New goals on arrival; desired heading towards the goal, pushed aside by close neighbours; a
-/// slightly slower cadence when someone is close ahead.
+/// What [`steer`] reads and writes of an agent.
+type SteeredAgent<'a> = (
+    &'a Walker,
+    &'a mut WalkSteering,
+    &'a Transform,
+    Option<&'a mut CrowdAgent>,
+    Option<&'a mut Goal>,
+);
+
+/// The agents [`steer`] steers: the plaza's and those with a [`Goal`].
+type Steered = Or<(With<CrowdAgent>, With<Goal>)>;
+
+/// Each agent's wanted direction (its goal, or its route) and the collision-free speed model's
+/// answer to it, as its [`WalkSteering`]: the heading to turn to and the speed factor (the
+/// wanted speed over its free speed). Plaza agents pick a new goal on arrival.
 pub fn steer(
     config: Res<CrowdConfig>,
-    mut agents: Query<(&mut CrowdAgent, &Walker, &mut WalkSteering, &Transform)>,
+    dynamics: Res<CrowdDynamics>,
+    mut agents: Query<SteeredAgent, Steered>,
     mut scratch: Local<SteerScratch>,
 ) {
-    const CELL: f32 = AVOID_RADIUS;
-    let SteerScratch { state, grid } = &mut *scratch;
-    // Where each agent is and where it is heading (unit), for the neighbours' look-ahead.
-    state.clear();
-    state.extend(agents.iter().map(|(_, w, _, t)| {
-        (
-            Vec2::new(t.translation.x, t.translation.z),
-            Vec2::new(w.heading().sin(), w.heading().cos()),
-        )
-    }));
-    for list in grid.values_mut() {
-        list.clear();
-    }
-    let cell = |p: Vec2| ((p.x / CELL).floor() as i32, (p.y / CELL).floor() as i32);
-    for (i, (p, _)) in state.iter().enumerate() {
-        grid.entry(cell(*p)).or_default().push(i);
-    }
-    for (i, (mut agent, _, mut steering, _)) in agents.iter_mut().enumerate() {
-        let (p, facing) = state[i];
-        if p.distance(agent.goal) < 1.5 {
-            let half = config.half_size * 0.9;
-            let mut rng = agent.rng;
-            agent.goal = random_point(&mut rng, half);
-            agent.rng = rng;
-        }
-        let to_goal = (agent.goal - p).normalize_or(Vec2::Y);
-        let mut push = Vec2::ZERO;
-        let mut crowded = 0.0f32;
-        let (cx, cz) = cell(p);
-        for dx in -2..=2 {
-            for dz in -2..=2 {
-                let Some(list) = grid.get(&(cx + dx, cz + dz)) else {
-                    continue;
-                };
-                for &j in list {
-                    if j == i {
-                        continue;
-                    }
-                    let (q, their) = state[j];
-                    let d = p - q;
-                    let dist = d.length();
-                    if !(1e-4..=2.0 * AVOID_RADIUS).contains(&dist) {
-                        continue;
-                    }
-                    // Separation now.
-                    if dist < AVOID_RADIUS {
-                        let w = (AVOID_RADIUS - dist) / AVOID_RADIUS;
-                        push += d / dist * w * w * 4.0;
-                        if (-d).dot(facing) > 0.5 * dist {
-                            crowded = crowded.max(w);
-                        }
-                    }
-                    // Look ahead: the closest approach within 1.5 s at walking speed.
-                    let rel_v = (facing - their) * WALK_SPEED;
-                    let vv = rel_v.length_squared();
-                    if vv > 1e-6 {
-                        let t = (-d.dot(rel_v) / vv).clamp(0.0, 1.5);
-                        let miss = d + rel_v * t;
-                        let m = miss.length();
-                        if m < 0.9 {
-                            let side = if m > 1e-3 {
-                                miss / m
-                            } else {
-                                Vec2::new(-facing.y, facing.x)
-                            };
-                            push += side * (0.9 - m) / 0.9 * (1.5 - t) / 1.5 * 2.0;
-                        }
-                    }
+    let SteerScratch {
+        agents: peds,
+        wishes,
+        avoidance,
+        rule,
+        positions,
+        facings,
+        goals,
+        rule_out,
+    } = &mut *scratch;
+    if dynamics.steering == Steering::Separation {
+        positions.clear();
+        facings.clear();
+        goals.clear();
+        for (walker, _, transform, crowd, goal) in &mut agents {
+            let p = Vec2::new(transform.translation.x, transform.translation.z);
+            let target = if let Some(mut goal) = goal {
+                p + goal.0.direction(p)
+            } else if let Some(mut agent) = crowd {
+                if p.distance(agent.goal) < 1.5 {
+                    let half = config.half_size * 0.9;
+                    let mut rng = agent.rng;
+                    agent.goal = random_point(&mut rng, half);
+                    agent.rng = rng;
                 }
-            }
+                agent.goal
+            } else {
+                p
+            };
+            positions.push(p);
+            facings.push(Vec2::new(walker.heading().sin(), walker.heading().cos()));
+            goals.push(target);
         }
-        let dir = (to_goal + push).normalize_or(to_goal);
-        steering.desired_heading = Some(dir.x.atan2(dir.y));
-        steering.tempo_scale = 1.0 - 0.5 * crowded;
+        rule.steer(positions, facings, goals, rule_out);
+        for ((_, mut steering, ..), (dir, tempo)) in agents.iter_mut().zip(rule_out.iter()) {
+            steering.desired_heading = Some(dir.x.atan2(dir.y));
+            steering.tempo_scale = *tempo;
+        }
+        return;
+    }
+    peds.clear();
+    for (walker, _, transform, crowd, goal) in &mut agents {
+        let p = Vec2::new(transform.translation.x, transform.translation.z);
+        let desired = if let Some(mut goal) = goal {
+            goal.0.direction(p)
+        } else if let Some(mut agent) = crowd {
+            if p.distance(agent.goal) < 1.5 {
+                let half = config.half_size * 0.9;
+                let mut rng = agent.rng;
+                agent.goal = random_point(&mut rng, half);
+                agent.rng = rng;
+            }
+            (agent.goal - p).normalize_or(Vec2::Y)
+        } else {
+            Vec2::ZERO
+        };
+        // Before its first frame an agent's free speed is unknown: a typical one stands in.
+        let free = walker.free_speed();
+        let facing = if walker.is_started() {
+            Vec2::new(walker.heading().sin(), walker.heading().cos())
+        } else {
+            Vec2::ZERO
+        };
+        peds.push(Pedestrian {
+            position: if p.is_finite() { p } else { Vec2::ZERO },
+            radius: dynamics.radius * walker.scale().max(0.1),
+            free_speed: if free > 0.0 { free } else { 1.3 },
+            desired,
+            velocity: facing * walker.speed_factor() * free.max(0.0),
+            facing,
+        });
+    }
+    avoidance.index(peds, dynamics.model.cutoff);
+    wishes.clear();
+    wishes.resize(
+        peds.len(),
+        Wish {
+            direction: Vec2::ZERO,
+            speed: 0.0,
+        },
+    );
+    let (model, walls, avoid, all) = (&dynamics.model, &dynamics.walls, &*avoidance, &*peds);
+    let chunk = peds.len().div_ceil(8).max(256);
+    bevy::tasks::ComputeTaskPool::get_or_init(bevy::tasks::TaskPool::default).scope(|scope| {
+        for (c, out) in wishes.chunks_mut(chunk).enumerate() {
+            scope.spawn(async move {
+                for (k, w) in out.iter_mut().enumerate() {
+                    *w = avoid.wish(model, all, walls, c * chunk + k);
+                }
+            });
+        }
+    });
+    for ((walker, mut steering, ..), (wish, ped)) in
+        agents.iter_mut().zip(wishes.iter().zip(peds.iter()))
+    {
+        steering.turn_rate = dynamics.turn_rate;
+        steering.tempo_scale = 1.0;
+        if ped.desired == Vec2::ZERO || wish.direction == Vec2::ZERO {
+            steering.speed_factor = 0.0;
+            steering.desired_heading = None;
+            continue;
+        }
+        steering.desired_heading = Some(wish.direction.x.atan2(wish.direction.y));
+        let free = walker.free_speed();
+        steering.speed_factor = if free > 0.0 {
+            (wish.speed / free).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
     }
 }
-
-/// Walking speed assumed for the look-ahead (m/s).
-const WALK_SPEED: f32 = 1.2;
 
 #[cfg(test)]
 mod tests {

@@ -1,0 +1,94 @@
+//! The cost of crowd steering per frame, the collision-free speed model against the former
+//! separation rule, on the same agents (positions on the plaza at its demo density, 0.12 per
+//! m², random goals; walls: the plaza's benches for the model, none for the rule, which has no
+//! walls). Both single-threaded, so the figures compare like with like (the ECS system splits
+//! the model's agents across threads).
+//!
+//! - `crowd_steer/speed_model/N`: index the agents and compute every wish;
+//! - `crowd_steer/separation/N`: the former rule (grid, separation, look-ahead, tempo cut);
+//! - `crowd_steer/speed_model_dense/N`: the model at 2 persons/m², the ring's middle density.
+//!
+//! Run with `cargo bench --bench crowd`.
+
+#![allow(
+    missing_docs,
+    reason = "criterion's macros generate undocumented items"
+)]
+
+use std::time::Duration;
+
+use agewalk::crowd::separation::SeparationRule;
+use agewalk::crowd::{
+    Avoidance, BODY_RADIUS_M, CrowdConfig, Pedestrian, SpeedModel, Walls, plaza_obstacles,
+};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use glam::Vec2;
+
+fn agents(n: usize, density: f32, seed: u64) -> (Vec<Pedestrian>, Vec<Vec2>) {
+    let half = (n as f32 / density).sqrt() / 2.0;
+    let mut s = seed;
+    let mut next = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    let mut peds = Vec::with_capacity(n);
+    let mut goals = Vec::with_capacity(n);
+    for _ in 0..n {
+        let p = Vec2::new(next(), next()) * half;
+        let g = Vec2::new(next(), next()) * half;
+        peds.push(Pedestrian {
+            position: p,
+            radius: BODY_RADIUS_M,
+            free_speed: 1.3,
+            desired: (g - p).normalize_or(Vec2::X),
+            velocity: (g - p).normalize_or(Vec2::X) * 1.2,
+            facing: (g - p).normalize_or(Vec2::X),
+        });
+        goals.push(g);
+    }
+    (peds, goals)
+}
+
+fn steering(c: &mut Criterion) {
+    let mut group = c.benchmark_group("crowd_steer");
+    group.measurement_time(Duration::from_secs(4));
+    let model = SpeedModel::default();
+    let benches = Walls::new(
+        plaza_obstacles(CrowdConfig::default().half_size),
+        model.cutoff,
+    );
+    for n in [1000usize, 10_000] {
+        let (peds, goals) = agents(n, 0.12, 7);
+        let mut avoidance = Avoidance::default();
+        let mut wishes = Vec::new();
+        group.bench_with_input(BenchmarkId::new("speed_model", n), &n, |b, _| {
+            b.iter(|| {
+                avoidance.wishes(&model, &peds, &benches, &mut wishes);
+                wishes.len()
+            });
+        });
+        let positions: Vec<Vec2> = peds.iter().map(|p| p.position).collect();
+        let facings: Vec<Vec2> = peds.iter().map(|p| p.desired).collect();
+        let mut rule = SeparationRule::default();
+        let mut out = Vec::new();
+        group.bench_with_input(BenchmarkId::new("separation", n), &n, |b, _| {
+            b.iter(|| {
+                rule.steer(&positions, &facings, &goals, &mut out);
+                out.len()
+            });
+        });
+        let (dense, _) = agents(n, 2.0, 9);
+        group.bench_with_input(BenchmarkId::new("speed_model_dense", n), &n, |b, _| {
+            b.iter(|| {
+                avoidance.wishes(&model, &dense, &Walls::default(), &mut wishes);
+                wishes.len()
+            });
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, steering);
+criterion_main!(benches);

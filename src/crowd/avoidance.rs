@@ -1,0 +1,504 @@
+//! Local avoidance by the collision-free speed model (Tordeux, Chraibi & Seyfried 2016,
+//! "Collision-free speed model for pedestrian dynamics", in *Traffic and Granular Flow '15*,
+//! pp. 225–232, arXiv:1512.05597), as JuPedSim implements it (`CollisionFreeSpeedModel`).
+//!
+//! The model is first order: each agent's velocity follows from the positions alone.
+//!
+//! - **Direction.** The wanted direction `e₀` (towards the goal), plus a repulsion from each
+//!   neighbour `j`, `−a · exp((l − d)/D) · (xⱼ − xᵢ)/d` with `l = rᵢ + rⱼ`, `d = |xⱼ − xᵢ|`, and from
+//!   each wall point within reach, `−a_w · exp((rᵢ − d_w)/D_w) · n`, all summed and normalised.
+//! - **Speed.** `v = min(v₀, max(0, s / T))`, where the spacing `s` is the gap to the nearest
+//!   neighbour ahead in the agent's corridor (`(xⱼ − xᵢ)·e ≥ 0` and `|(xⱼ − xᵢ)·e⊥| ≤ l`), minus
+//!   `l`, and `T` the time gap. A crowd at density ρ (1D: spacing `1/ρ`) walks at
+//!   `(1/ρ − l)/T`, which gives the fundamental diagram its shape.
+//!
+//! One addition of ours, because here the velocity is a wish the walk meets with a lag (a turn
+//! takes a step, a change of speed [`crate::ecs::SPEED_RESPONSE_S`]): walls ahead count in the
+//! spacing like a neighbour of radius 0, so an agent heading into a wall slows before it
+//! touches it rather than after.
+//!
+//! The defaults are JuPedSim's except the body radius and time gap, calibrated so the ring
+//! scenario's speed–density relation follows Weidmann (1993) within 15 % from 0.5 to 3 persons
+//! per square metre (see `docs/CROWD.md`).
+
+use glam::Vec2;
+
+use super::geometry::Walls;
+
+/// Parameters of the collision-free speed model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeedModel {
+    /// Time gap `T` (s): an agent keeps `T · v` metres of free space ahead. JuPedSim: 1.
+    pub time_gap: f32,
+    /// Neighbour repulsion strength `a` (dimensionless). JuPedSim: 8.
+    pub neighbour_strength: f32,
+    /// Neighbour repulsion range `D` (m). JuPedSim: 0.1.
+    pub neighbour_range: f32,
+    /// Wall repulsion strength `a_w`. JuPedSim: 5.
+    pub wall_strength: f32,
+    /// Wall repulsion range `D_w` (m). JuPedSim: 0.02; ours 0.1, since the walk follows the
+    /// wish with a lag and needs the warning earlier.
+    pub wall_range: f32,
+    /// Anticipation time (s), ours: the gap ahead counts as shorter by the closing speed times
+    /// this, so an agent brakes for someone coming towards it (or a wall it walks at) earlier
+    /// than the gap alone says, by about the time the walk takes to slow. Agents walking one
+    /// behind the other at the same speed close at 0, so the fundamental diagram is unchanged.
+    pub anticipation_s: f32,
+    /// Within this distance (m) of a wall, beyond the body's radius, the direction loses any
+    /// part into the wall (ours: walls are hard, as in JuPedSim, where a step into a wall is
+    /// refused; here the walk is already under way, so the turn comes before the contact).
+    pub wall_guard: f32,
+    /// Time gap (s) kept along the way the agent faces now, while it turns towards its wished
+    /// direction (ours, for a walk that turns at a limited rate): it must not walk into
+    /// someone on its current line either. Shorter than `time_gap`, so an agent facing someone
+    /// close can still step away while it turns.
+    pub facing_time_gap: f32,
+    /// While turning, the speed is scaled by the cosine of the angle still to turn, but never
+    /// below this share (ours: people slow to turn, and keep walking to turn).
+    pub turn_floor: f32,
+    /// The turn (radians) a walk makes within about a step, for the alternative directions
+    /// tried beside the model's (see [`Avoidance::wish`]).
+    pub step_turn: f32,
+    /// Neighbours and walls farther than this (m) are ignored (their repulsion is below
+    /// `a · exp(−(cutoff − l)/D)` and they are beyond any spacing that limits the speed).
+    pub cutoff: f32,
+}
+
+impl Default for SpeedModel {
+    fn default() -> SpeedModel {
+        SpeedModel {
+            time_gap: 1.0,
+            neighbour_strength: 8.0,
+            neighbour_range: 0.1,
+            wall_strength: 5.0,
+            wall_range: 0.1,
+            anticipation_s: 0.5,
+            wall_guard: 0.2,
+            facing_time_gap: 0.5,
+            turn_floor: 0.35,
+            step_turn: 0.5,
+            cutoff: 2.0,
+        }
+    }
+}
+
+/// Body radius of an agent (m): half the shoulder-width disc the model keeps apart. Calibrated
+/// against Weidmann's fundamental diagram (`docs/CROWD.md`); JuPedSim's default is 0.2.
+pub const BODY_RADIUS_M: f32 = 0.17;
+
+/// Below this speed (m/s) an agent counts as standing: its next step is a first step.
+const STANDING_SPEED: f32 = 0.3;
+
+/// One agent as the model sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pedestrian {
+    /// Ground position (m).
+    pub position: Vec2,
+    /// Body radius (m).
+    pub radius: f32,
+    /// Free speed `v₀` (m/s): how fast it walks with nobody in the way.
+    pub free_speed: f32,
+    /// Where it wants to go: a unit direction (zero: it wants to stand).
+    pub desired: Vec2,
+    /// How it is moving now (m/s), for the anticipation; zero if unknown.
+    pub velocity: Vec2,
+    /// The unit direction it faces now (its walk turns towards the wish at a limited rate);
+    /// zero if unknown (then it counts as facing the wish).
+    pub facing: Vec2,
+}
+
+/// The model's answer for one agent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wish {
+    /// Unit direction to walk in.
+    pub direction: Vec2,
+    /// Wanted speed (m/s), 0 to the agent's free speed.
+    pub speed: f32,
+}
+
+/// A reusable spatial index of agents and the model's step over it. Holds only buffers: build
+/// it once and call [`Avoidance::wishes`] each frame; it allocates nothing once warm.
+#[derive(Clone, Debug, Default)]
+pub struct Avoidance {
+    cell: f32,
+    origin: Vec2,
+    dims: (usize, usize),
+    /// Agent indices sorted by cell.
+    order: Vec<u32>,
+    /// Per cell, the start of its run in `order` (one more entry than cells).
+    starts: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl Avoidance {
+    /// Indexes `agents` in a grid of cells `cell` metres wide (the model's cutoff).
+    pub fn index(&mut self, agents: &[Pedestrian], cell: f32) {
+        let cell = cell.max(0.1);
+        let (mut lo, mut hi) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN));
+        for a in agents {
+            if a.position.is_finite() {
+                lo = lo.min(a.position);
+                hi = hi.max(a.position);
+            }
+        }
+        if lo.x > hi.x {
+            lo = Vec2::ZERO;
+            hi = Vec2::ZERO;
+        }
+        // Cells as wide as the cutoff, or wider when the crowd is spread thin (at most about
+        // four cells per agent plus a floor, so a sparse crowd costs no big grid).
+        let mut cell = cell;
+        let budget = (4 * agents.len() + 1024) as f32;
+        while ((hi.x - lo.x) / cell + 1.0) * ((hi.y - lo.y) / cell + 1.0) > budget {
+            cell *= 1.5;
+        }
+        self.cell = cell;
+        self.origin = lo;
+        self.dims = (
+            ((hi.x - lo.x) / cell) as usize + 1,
+            ((hi.y - lo.y) / cell) as usize + 1,
+        );
+        let cells = self.dims.0 * self.dims.1;
+        self.starts.clear();
+        self.starts.resize(cells + 1, 0);
+        self.cell_of.clear();
+        for a in agents {
+            let c = self.cell_index(a.position);
+            self.cell_of.push(c as u32);
+            self.starts[c + 1] += 1;
+        }
+        for c in 0..cells {
+            self.starts[c + 1] += self.starts[c];
+        }
+        self.order.clear();
+        self.order.resize(agents.len(), 0);
+        let mut fill: Vec<u32> = self.starts[..cells].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.order[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
+
+    fn cell_xy(&self, p: Vec2) -> (usize, usize) {
+        if !p.is_finite() {
+            return (0, 0);
+        }
+        let c = ((p - self.origin) / self.cell).floor();
+        (
+            (c.x.max(0.0) as usize).min(self.dims.0 - 1),
+            (c.y.max(0.0) as usize).min(self.dims.1 - 1),
+        )
+    }
+
+    fn cell_index(&self, p: Vec2) -> usize {
+        let (x, y) = self.cell_xy(p);
+        y * self.dims.0 + x
+    }
+
+    /// Calls `f` with every agent in the 3 × 3 cells around `p`: a superset of those within
+    /// one cell width of it (the cell is at least what [`Avoidance::index`] was given).
+    pub fn for_each_near(&self, p: Vec2, mut f: impl FnMut(usize)) {
+        if self.starts.is_empty() {
+            return;
+        }
+        let (cx, cy) = self.cell_xy(p);
+        for y in cy.saturating_sub(1)..=(cy + 1).min(self.dims.1 - 1) {
+            let row = y * self.dims.0;
+            let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(self.dims.0 - 1));
+            let (s, e) = (self.starts[row + x0], self.starts[row + x1 + 1]);
+            for &j in &self.order[s as usize..e as usize] {
+                f(j as usize);
+            }
+        }
+    }
+
+    /// The model's wish for agent `i`, from the index built by [`Avoidance::index`] over the
+    /// same `agents`. Reads only, so agents can be evaluated in parallel.
+    pub fn wish(&self, model: &SpeedModel, agents: &[Pedestrian], walls: &Walls, i: usize) -> Wish {
+        let me = agents[i];
+        if !me.position.is_finite() || me.desired == Vec2::ZERO || !me.desired.is_finite() {
+            return Wish {
+                direction: me.desired.normalize_or_zero(),
+                speed: 0.0,
+            };
+        }
+        let cutoff2 = model.cutoff * model.cutoff;
+        let mut direction = me.desired.normalize_or(Vec2::X);
+        let mut push = Vec2::ZERO;
+        self.for_each_near(me.position, |j| {
+            if j == i {
+                return;
+            }
+            let d = agents[j].position - me.position;
+            let dist2 = d.length_squared();
+            if !(1e-12..=cutoff2).contains(&dist2) {
+                return;
+            }
+            let dist = dist2.sqrt();
+            let l = me.radius + agents[j].radius;
+            let r = model.neighbour_strength * ((l - dist) / model.neighbour_range).exp();
+            push -= d / dist * r;
+        });
+        for &k in walls.near(me.position) {
+            let c = walls.segment(k).closest_point(me.position);
+            let d = c - me.position;
+            let dist = d.length();
+            if dist < 1e-6 || dist > model.cutoff {
+                continue;
+            }
+            let r = model.wall_strength * ((me.radius - dist) / model.wall_range).exp();
+            push -= d / dist * r;
+        }
+        direction = (direction + push).normalize_or(direction);
+        // Hard walls: near one, nothing of the direction into it.
+        for &k in walls.near(me.position) {
+            let c = walls.segment(k).closest_point(me.position);
+            let d = c - me.position;
+            let dist = d.length();
+            if dist > 1e-6 && dist < me.radius + model.wall_guard {
+                let n = d / dist;
+                let into = direction.dot(n);
+                if into > 0.0 {
+                    direction = (direction - n * into).normalize_or(n.perp());
+                }
+            }
+        }
+        let facing = me.facing.normalize_or(direction);
+        let v0 = me.free_speed.max(0.0);
+        // The speed along a direction: the model's, limited by the gap along the way the agent
+        // faces while it turns, and slowed for the turn.
+        let speed_along = |d: Vec2| {
+            let mut v = (self.spacing(model, agents, walls, i, d) / model.time_gap).min(v0);
+            let turn = facing.dot(d);
+            if turn < 0.999 {
+                // Walking, it must not run into someone on its current line while it turns;
+                // standing, its first step is short and already turns.
+                if me.velocity.length() >= STANDING_SPEED {
+                    let ahead = self.spacing(model, agents, walls, i, facing);
+                    v = v.min(ahead / model.facing_time_gap);
+                }
+                v *= turn.max(model.turn_floor);
+            }
+            v.max(0.0)
+        };
+        let mut speed = speed_along(direction);
+        // The model's direction first; a walk that turns at a limited rate may do better by
+        // another: straight to its goal, on as it faces, or a step's turn either side of that.
+        // Another is taken only if it makes clearly more progress towards the goal, so in free
+        // and in steady flow the model's answer stands (and with it the fundamental diagram).
+        let goal = me.desired.normalize_or(direction);
+        let progress = |d: Vec2, v: f32| v * d.dot(goal).max(0.0);
+        let mut best = progress(direction, speed);
+        for d in [
+            goal,
+            facing,
+            Vec2::from_angle(model.step_turn).rotate(facing),
+            Vec2::from_angle(-model.step_turn).rotate(facing),
+        ] {
+            if d.dot(direction) > 0.999 {
+                continue;
+            }
+            let v = speed_along(d);
+            let p = progress(d, v);
+            if p > best * 1.25 + 0.05 {
+                (best, speed, direction) = (p, v, d);
+            }
+        }
+        let speed = speed.clamp(0.0, me.free_speed.max(0.0));
+        Wish { direction, speed }
+    }
+
+    /// The gap ahead of agent `i` along the unit `direction` (m): to the nearest neighbour in
+    /// the corridor of its width, or to a wall that crosses the walking line, less the closing
+    /// speed times the anticipation time.
+    fn spacing(
+        &self,
+        model: &SpeedModel,
+        agents: &[Pedestrian],
+        walls: &Walls,
+        i: usize,
+        direction: Vec2,
+    ) -> f32 {
+        let me = agents[i];
+        let cutoff2 = model.cutoff * model.cutoff;
+        let left = direction.perp();
+        let mut spacing = f32::INFINITY;
+        self.for_each_near(me.position, |j| {
+            if j == i {
+                return;
+            }
+            let d = agents[j].position - me.position;
+            if d.dot(direction) < 0.0 || d.length_squared() > cutoff2 {
+                return;
+            }
+            let l = me.radius + agents[j].radius;
+            if d.dot(left).abs() > l {
+                return;
+            }
+            let closing = (me.velocity - agents[j].velocity).dot(direction).max(0.0);
+            spacing = spacing.min(d.length() - l - closing * model.anticipation_s);
+        });
+        let closing = me.velocity.dot(direction).max(0.0);
+        for &k in walls.near(me.position) {
+            // Where the walking line (centre and both shoulders) meets the wall, if ahead.
+            let s = walls.segment(k);
+            for offset in [0.0, me.radius, -me.radius] {
+                if let Some(t) = s.ray_hit(me.position + left * offset, direction) {
+                    spacing = spacing.min(t - me.radius - closing * model.anticipation_s);
+                }
+            }
+        }
+        spacing
+    }
+
+    /// Every agent's wish, into `out` (cleared first). Indexes the agents itself.
+    pub fn wishes(
+        &mut self,
+        model: &SpeedModel,
+        agents: &[Pedestrian],
+        walls: &Walls,
+        out: &mut Vec<Wish>,
+    ) {
+        self.index(agents, model.cutoff);
+        out.clear();
+        out.extend((0..agents.len()).map(|i| self.wish(model, agents, walls, i)));
+    }
+}
+
+/// Weidmann's (1993) speed at density `rho` (persons/m²) as a fraction of the free speed:
+/// `1 − exp(−γ (1/ρ − 1/ρ_max))`, γ = 1.913 m⁻², `ρ_max` = 5.4 m⁻², 0 at and above `ρ_max`.
+pub fn weidmann_ratio(rho: f32) -> f32 {
+    const GAMMA: f32 = 1.913;
+    const RHO_MAX: f32 = 5.4;
+    if rho <= 0.0 {
+        return 1.0;
+    }
+    (1.0 - (-GAMMA * (1.0 / rho - 1.0 / RHO_MAX)).exp()).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::crowd::geometry::{Segment, Walls};
+
+    fn ped(x: f32, y: f32, dir: Vec2) -> Pedestrian {
+        Pedestrian {
+            position: Vec2::new(x, y),
+            radius: BODY_RADIUS_M,
+            free_speed: 1.3,
+            desired: dir,
+            velocity: Vec2::ZERO,
+            facing: Vec2::ZERO,
+        }
+    }
+
+    #[test]
+    fn alone_it_walks_at_its_free_speed_towards_its_goal() {
+        let agents = [ped(0.0, 0.0, Vec2::X)];
+        let mut a = Avoidance::default();
+        let mut out = Vec::new();
+        a.wishes(&SpeedModel::default(), &agents, &Walls::default(), &mut out);
+        assert_eq!(out[0].speed, 1.3);
+        assert!((out[0].direction - Vec2::X).length() < 1e-6);
+    }
+
+    #[test]
+    fn someone_close_ahead_slows_it_and_someone_behind_does_not() {
+        // The model alone (no alternative directions): it queues at the gap over the time gap.
+        let model = SpeedModel {
+            step_turn: 0.0,
+            ..SpeedModel::default()
+        };
+        let agents = [ped(0.0, 0.0, Vec2::X), ped(0.8, 0.0, Vec2::X)];
+        let mut a = Avoidance::default();
+        let mut out = Vec::new();
+        a.wishes(&model, &agents, &Walls::default(), &mut out);
+        let expected = (0.8 - 2.0 * BODY_RADIUS_M) / model.time_gap;
+        assert!((out[0].speed - expected).abs() < 0.02, "{:?}", out[0]);
+        assert_eq!(out[1].speed, 1.3, "the one ahead is free");
+        // With them, in the open it steps round instead, slowed for the turn; with walls a
+        // body's width either side there is no way round and it queues again.
+        a.wishes(&SpeedModel::default(), &agents, &Walls::default(), &mut out);
+        assert!(out[0].direction.y.abs() > 0.3, "{:?}", out[0]);
+        assert!(
+            out[0].speed < 1.3 && out[0].speed > expected,
+            "{:?}",
+            out[0]
+        );
+        let corridor = Walls::new(
+            vec![
+                Segment::new(Vec2::new(-5.0, 0.2), Vec2::new(5.0, 0.2)),
+                Segment::new(Vec2::new(-5.0, -0.2), Vec2::new(5.0, -0.2)),
+            ],
+            2.0,
+        );
+        a.wishes(&SpeedModel::default(), &agents, &corridor, &mut out);
+        assert!(out[0].speed <= expected + 0.02, "{:?}", out[0]);
+    }
+
+    #[test]
+    fn head_on_agents_turn_apart() {
+        let agents = [ped(0.0, 0.05, Vec2::X), ped(0.6, -0.05, -Vec2::X)];
+        let mut a = Avoidance::default();
+        let mut out = Vec::new();
+        a.wishes(&SpeedModel::default(), &agents, &Walls::default(), &mut out);
+        assert!(out[0].direction.y > 0.05, "{:?}", out[0]);
+        assert!(out[1].direction.y < -0.05, "{:?}", out[1]);
+    }
+
+    #[test]
+    fn a_wall_ahead_stops_it_and_a_wall_beside_pushes_it_off() {
+        let walls = Walls::new(
+            vec![
+                Segment::new(Vec2::new(1.0, -5.0), Vec2::new(1.0, 5.0)),
+                Segment::new(Vec2::new(-5.0, 0.25), Vec2::new(-1.0, 0.25)),
+            ],
+            2.0,
+        );
+        let agents = [ped(0.5, 0.0, Vec2::X), ped(-3.0, 0.0, Vec2::X)];
+        let mut a = Avoidance::default();
+        let mut out = Vec::new();
+        a.wishes(&SpeedModel::default(), &agents, &walls, &mut out);
+        assert!(out[0].speed < 0.35, "{:?}", out[0]);
+        assert!(out[1].direction.y < -0.01, "{:?}", out[1]);
+    }
+
+    #[test]
+    fn the_grid_sees_the_same_neighbours_as_brute_force() {
+        // A thin crowd far apart (coarse grid) and a dense one: wishes equal a brute-force
+        // evaluation with one cell for everyone.
+        let model = SpeedModel::default();
+        for spread in [3.0f32, 60.0] {
+            let mut rng = 11u64;
+            let mut next = || {
+                rng = rng
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (rng >> 40) as f32 / (1u64 << 24) as f32
+            };
+            let agents: Vec<Pedestrian> = (0..300)
+                .map(|_| {
+                    let a = next() * std::f32::consts::TAU;
+                    ped(next() * spread, next() * spread, Vec2::from_angle(a))
+                })
+                .collect();
+            let mut grid = Avoidance::default();
+            let mut out = Vec::new();
+            grid.wishes(&model, &agents, &Walls::default(), &mut out);
+            let mut one = Avoidance::default();
+            one.index(&agents, 1.0e4);
+            for (i, w) in out.iter().enumerate() {
+                let b = one.wish(&model, &agents, &Walls::default(), i);
+                assert!((w.speed - b.speed).abs() < 1e-5, "{i}: {w:?} {b:?}");
+                assert!((w.direction - b.direction).length() < 1e-5, "{i}");
+            }
+        }
+    }
+
+    #[test]
+    fn weidmann_falls_with_density() {
+        assert!((weidmann_ratio(0.5) - 0.969).abs() < 0.005);
+        assert!((weidmann_ratio(2.0) - 0.452).abs() < 0.01);
+        assert_eq!(weidmann_ratio(6.0), 0.0);
+    }
+}

@@ -1,0 +1,643 @@
+//! The standard test scenarios of pedestrian dynamics, as scenes: walls, who starts where, of
+//! what age, going where, and for how long. [`super::run`] walks a scene and measures it.
+//!
+//! | name | what | criterion |
+//! |---|---|---|
+//! | `rimea1` | one agent of 25 in a 40 × 2 m corridor (RiMEA test 1) | walks it in 40 m over its free speed, ±5 % |
+//! | `ring` | an annulus 10–14 m filled to a density, walking counter-clockwise | speed over the last 30 of 50 s in a 30° sector within 15 % of Weidmann (0.5–3 /m²), falling with density |
+//! | `rimea6` | 20 agents round a 2 m wide left corner (RiMEA test 6) | nobody crosses a wall, everybody round |
+//! | `rimea7` | 50 agents aged 20–80 down a 40 m corridor, each in its lane (RiMEA test 7) | each one's speed within 5 % of its age norm |
+//! | `counterflow` | two groups of 20 through a 10 × 2 m corridor from opposite ends | everybody through |
+//! | `bottleneck` | 50 agents through a 1 m door | everybody through |
+//! | `plaza` | the demo's crowd | feet and walls |
+//!
+//! Every scenario also holds the planted feet (≤ 0.5 mm per frame, measured from the joints)
+//! and nobody crosses a wall. Coordinates are ground coordinates: x, y = Bevy's X, Z (m).
+
+use glam::Vec2;
+
+use super::geometry::{self, Segment};
+use super::route::{Destination, Route};
+use crate::age::Sex;
+
+/// The scenarios by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ScenarioKind {
+    /// RiMEA test 1: one agent down a corridor.
+    Rimea1,
+    /// The fundamental diagram on a ring.
+    Ring,
+    /// RiMEA test 6: a corner.
+    Rimea6,
+    /// RiMEA test 7: speeds by age.
+    Rimea7,
+    /// Two groups crossing a corridor.
+    Counterflow,
+    /// A door 1 m wide.
+    Bottleneck,
+    /// The demo's plaza.
+    Plaza,
+}
+
+impl ScenarioKind {
+    /// Every scenario, in the table's order.
+    pub const ALL: [ScenarioKind; 7] = [
+        ScenarioKind::Rimea1,
+        ScenarioKind::Ring,
+        ScenarioKind::Rimea6,
+        ScenarioKind::Rimea7,
+        ScenarioKind::Counterflow,
+        ScenarioKind::Bottleneck,
+        ScenarioKind::Plaza,
+    ];
+
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScenarioKind::Rimea1 => "rimea1",
+            ScenarioKind::Ring => "ring",
+            ScenarioKind::Rimea6 => "rimea6",
+            ScenarioKind::Rimea7 => "rimea7",
+            ScenarioKind::Counterflow => "counterflow",
+            ScenarioKind::Bottleneck => "bottleneck",
+            ScenarioKind::Plaza => "plaza",
+        }
+    }
+}
+
+impl std::str::FromStr for ScenarioKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<ScenarioKind, String> {
+        ScenarioKind::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| {
+                let names: Vec<&str> = ScenarioKind::ALL.iter().map(|k| k.name()).collect();
+                format!(
+                    "no scenario named {s:?}; the scenarios: {}",
+                    names.join(", ")
+                )
+            })
+    }
+}
+
+impl std::fmt::Display for ScenarioKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The ring's geometry: inner and outer radius (m).
+pub const RING_RADII_M: (f32, f32) = (10.0, 14.0);
+
+/// The densities of the fundamental diagram (persons/m²).
+pub const RING_DENSITIES: [f32; 5] = [0.5, 1.0, 2.0, 3.0, 4.0];
+
+/// The ring's walkable area (m²).
+pub fn ring_area() -> f32 {
+    let (a, b) = RING_RADII_M;
+    std::f32::consts::PI * (b * b - a * a)
+}
+
+/// What can be changed about a scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioOptions {
+    /// Number of agents (the scenario's own by default; for the ring, this sets the density).
+    pub agents: Option<usize>,
+    /// Density for the ring (persons/m², default 1).
+    pub density: Option<f32>,
+    /// Simulated seconds (the scenario's own by default).
+    pub seconds: Option<f32>,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Ages drawn uniformly from this range instead of the scenario's own.
+    pub ages: Option<(f32, f32)>,
+}
+
+impl Default for ScenarioOptions {
+    fn default() -> ScenarioOptions {
+        ScenarioOptions {
+            agents: None,
+            density: None,
+            seconds: None,
+            seed: 1,
+            ages: None,
+        }
+    }
+}
+
+/// Why a scene cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// A value out of its range.
+    #[error("{what} must be {range}; got {value}")]
+    OutOfRange {
+        /// The option.
+        what: &'static str,
+        /// The range, in words.
+        range: &'static str,
+        /// What was given.
+        value: f32,
+    },
+    /// The agents do not fit in the start area.
+    #[error("{agents} agents do not fit in the start area of {scenario} (at most {fit})")]
+    TooMany {
+        /// The scenario.
+        scenario: ScenarioKind,
+        /// Asked for.
+        agents: usize,
+        /// What fits.
+        fit: usize,
+    },
+}
+
+/// One agent at the start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spawn {
+    /// Ground position (m).
+    pub position: Vec2,
+    /// Heading (radians about +Y, 0 along +Z).
+    pub heading: f32,
+    /// Age in years.
+    pub age: f32,
+    /// Sex for the speed norms (`None`: their mean).
+    pub sex: Option<Sex>,
+    /// Where it goes.
+    pub destination: Destination,
+    /// Its gait phase at the start, 0–1.
+    pub phase: f32,
+    /// Its group (counterflow: 0 goes +x, 1 goes −x; otherwise 0).
+    pub group: u8,
+}
+
+/// A scenario ready to walk.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// Which.
+    pub kind: ScenarioKind,
+    /// Walls and obstacles.
+    pub walls: Vec<Segment>,
+    /// The agents (empty for the plaza, whose crowd spawns itself from `plaza_agents`).
+    pub spawns: Vec<Spawn>,
+    /// The plaza's agent count.
+    pub plaza_agents: usize,
+    /// Simulated seconds.
+    pub seconds: f32,
+    /// The ring's density asked for (persons/m²).
+    pub density: Option<f32>,
+    /// The seed.
+    pub seed: u64,
+}
+
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f32 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+fn heading_of(d: Vec2) -> f32 {
+    d.x.atan2(d.y)
+}
+
+/// `n` points inside a region (`inside`, within the box `lo`–`hi`) on a jittered hexagonal
+/// lattice as dense as needed, in random order; `None` if they do not fit at least `min_gap`
+/// apart.
+fn fill(
+    lo: Vec2,
+    hi: Vec2,
+    inside: impl Fn(Vec2) -> bool,
+    n: usize,
+    min_gap: f32,
+    rng: &mut Rng,
+) -> Option<Vec<Vec2>> {
+    if n == 0 {
+        return Some(Vec::new());
+    }
+    // Start from the spacing that fills the box's area and shrink until enough points fit.
+    let area = (hi - lo).x * (hi - lo).y;
+    let mut a = (2.0 * area / (3f32.sqrt() * n as f32)).sqrt() * 1.2;
+    while a >= min_gap {
+        let mut pts = Vec::new();
+        let dy = a * 3f32.sqrt() / 2.0;
+        let mut row = 0;
+        let mut y = lo.y + dy * 0.5;
+        while y <= hi.y {
+            let mut x = lo.x + if row % 2 == 0 { a * 0.5 } else { a };
+            while x <= hi.x {
+                let p = Vec2::new(x, y);
+                if inside(p) {
+                    pts.push(p);
+                }
+                x += a;
+            }
+            y += dy;
+            row += 1;
+        }
+        if pts.len() >= n {
+            // A random subset, jittered by a fraction of the free gap.
+            for i in (1..pts.len()).rev() {
+                let j = ((rng.next() * (i + 1) as f32) as usize).min(i);
+                pts.swap(i, j);
+            }
+            pts.truncate(n);
+            let jitter = (a - min_gap).max(0.0) * 0.4;
+            for p in &mut pts {
+                let q = *p + Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * jitter;
+                if inside(q) {
+                    *p = q;
+                }
+            }
+            return Some(pts);
+        }
+        a *= 0.97;
+    }
+    None
+}
+
+/// The smallest centre distance at the start (m): bodies of radius 0.17 with a hand's gap.
+const START_GAP_M: f32 = 0.40;
+
+fn check(
+    what: &'static str,
+    range: &'static str,
+    value: f32,
+    ok: bool,
+) -> Result<(), ScenarioError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ScenarioError::OutOfRange { what, range, value })
+    }
+}
+
+/// Builds the scene of `kind` with `options`.
+pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, ScenarioError> {
+    if let Some(s) = options.seconds {
+        check(
+            "--seconds",
+            "between 1 and 36000",
+            s,
+            (1.0..=36_000.0).contains(&s),
+        )?;
+    }
+    if let Some((a, b)) = options.ages {
+        check(
+            "the youngest age",
+            "between 18 and 100",
+            a,
+            (18.0..=100.0).contains(&a),
+        )?;
+        check(
+            "the oldest age",
+            "between the youngest and 100",
+            b,
+            (a..=100.0).contains(&b),
+        )?;
+    }
+    let mut rng = Rng(options.seed ^ 0xa9e5_3c07_11d2_f00d);
+    let ages = options.ages;
+    let age_of = |default: f32, rng: &mut Rng| match ages {
+        Some((a, b)) => a + (b - a) * rng.next(),
+        None => default,
+    };
+    let too_many = |agents: usize, fit: usize| ScenarioError::TooMany {
+        scenario: kind,
+        agents,
+        fit,
+    };
+    let mut scene = Scene {
+        kind,
+        walls: Vec::new(),
+        spawns: Vec::new(),
+        plaza_agents: 0,
+        seconds: 0.0,
+        density: None,
+        seed: options.seed,
+    };
+    match kind {
+        ScenarioKind::Rimea1 => {
+            // The corridor x 0–40, y ±1, with walls a little longer at both ends.
+            scene.walls = vec![
+                Segment::new(Vec2::new(-4.0, -1.0), Vec2::new(44.0, -1.0)),
+                Segment::new(Vec2::new(-4.0, 1.0), Vec2::new(44.0, 1.0)),
+            ];
+            let n = options.agents.unwrap_or(1).max(1);
+            let pts = fill(
+                Vec2::new(-3.5, -0.7),
+                Vec2::new(-1.0, 0.7),
+                |_| true,
+                n,
+                START_GAP_M,
+                &mut rng,
+            )
+            .ok_or_else(|| too_many(n, 6))?;
+            for p in pts {
+                let age = age_of(25.0, &mut rng);
+                scene.spawns.push(Spawn {
+                    position: p,
+                    heading: heading_of(Vec2::X),
+                    age,
+                    sex: None,
+                    destination: Destination::Route(Route::new(vec![p, Vec2::new(48.0, p.y)], 0.5)),
+                    phase: rng.next(),
+                    group: 0,
+                });
+            }
+            scene.seconds = options.seconds.unwrap_or(45.0);
+        }
+        ScenarioKind::Ring => {
+            let area = ring_area();
+            let density = match options.agents {
+                Some(n) => n as f32 / area,
+                None => options.density.unwrap_or(1.0),
+            };
+            check(
+                "--density",
+                "between 0.01 and 5 persons/m²",
+                density,
+                (0.01..=5.0).contains(&density),
+            )?;
+            let n = ((density * area).round() as usize).max(1);
+            let (r0, r1) = RING_RADII_M;
+            let margin = 0.22;
+            let pts = fill(
+                Vec2::splat(-r1),
+                Vec2::splat(r1),
+                |p| (r0 + margin..=r1 - margin).contains(&p.length()),
+                n,
+                START_GAP_M.min((1.0 / density).sqrt() * 0.75),
+                &mut rng,
+            )
+            .ok_or_else(|| too_many(n, (5.0 * area) as usize))?;
+            scene.walls = geometry::circle(Vec2::ZERO, r0, 96);
+            scene.walls.extend(geometry::circle(Vec2::ZERO, r1, 128));
+            for p in pts {
+                let mut dest = Destination::Around { centre: Vec2::ZERO };
+                let d = dest.direction(p);
+                scene.spawns.push(Spawn {
+                    position: p,
+                    heading: heading_of(d),
+                    age: age_of(25.0, &mut rng),
+                    sex: None,
+                    destination: dest,
+                    phase: rng.next(),
+                    group: 0,
+                });
+            }
+            scene.density = Some(density);
+            scene.seconds = options.seconds.unwrap_or(50.0);
+        }
+        ScenarioKind::Rimea6 => {
+            // Along +x from x 0 to 12 (y 0–2), then left along +y to y 12 (x 10–12).
+            scene.walls = geometry::polyline(&[
+                Vec2::new(0.0, 2.0),
+                Vec2::new(0.0, 0.0),
+                Vec2::new(12.0, 0.0),
+                Vec2::new(12.0, 12.0),
+            ]);
+            scene.walls.extend(geometry::polyline(&[
+                Vec2::new(0.0, 2.0),
+                Vec2::new(10.0, 2.0),
+                Vec2::new(10.0, 12.0),
+            ]));
+            let n = options.agents.unwrap_or(20);
+            let pts = fill(
+                Vec2::new(0.3, 0.3),
+                Vec2::new(6.0, 1.7),
+                |_| true,
+                n,
+                START_GAP_M,
+                &mut rng,
+            )
+            .ok_or_else(|| too_many(n, 40))?;
+            for p in pts {
+                scene.spawns.push(Spawn {
+                    position: p,
+                    heading: heading_of(Vec2::X),
+                    age: age_of(35.0, &mut rng),
+                    sex: None,
+                    destination: Destination::Route(Route::new(
+                        vec![
+                            p,
+                            Vec2::new(11.0, 1.0),
+                            Vec2::new(11.0, 11.0),
+                            Vec2::new(11.0, 16.0),
+                        ],
+                        0.8,
+                    )),
+                    phase: rng.next(),
+                    group: 0,
+                });
+            }
+            scene.seconds = options.seconds.unwrap_or(40.0);
+        }
+        ScenarioKind::Rimea7 => {
+            let n = options.agents.unwrap_or(50).clamp(1, 200);
+            let lane = 0.6;
+            let width = n as f32 * lane;
+            scene.walls = vec![
+                Segment::new(Vec2::new(-5.0, -lane), Vec2::new(45.0, -lane)),
+                Segment::new(Vec2::new(-5.0, width), Vec2::new(45.0, width)),
+            ];
+            for k in 0..n {
+                let y = k as f32 * lane;
+                // Ages spread evenly over 20–80 (a shuffled ladder, so every age is there).
+                let age = match ages {
+                    Some((a, b)) => a + (b - a) * rng.next(),
+                    None => 20.0 + 60.0 * ((k as f32 + rng.next()) / n as f32),
+                };
+                let p = Vec2::new(-4.0, y);
+                scene.spawns.push(Spawn {
+                    position: p,
+                    heading: heading_of(Vec2::X),
+                    age,
+                    sex: None,
+                    destination: Destination::Route(Route::new(vec![p, Vec2::new(50.0, y)], 0.5)),
+                    phase: rng.next(),
+                    group: 0,
+                });
+            }
+            scene.seconds = options.seconds.unwrap_or(55.0);
+        }
+        ScenarioKind::Counterflow => {
+            // Rooms x −6–0 and 10–16 (y ±4) joined by the corridor x 0–10, y ±1.
+            scene.walls = geometry::polyline(&[
+                Vec2::new(0.0, 1.0),
+                Vec2::new(0.0, 4.0),
+                Vec2::new(-6.0, 4.0),
+                Vec2::new(-6.0, -4.0),
+                Vec2::new(0.0, -4.0),
+                Vec2::new(0.0, -1.0),
+            ]);
+            scene.walls.extend(geometry::polyline(&[
+                Vec2::new(10.0, 1.0),
+                Vec2::new(10.0, 4.0),
+                Vec2::new(16.0, 4.0),
+                Vec2::new(16.0, -4.0),
+                Vec2::new(10.0, -4.0),
+                Vec2::new(10.0, -1.0),
+            ]));
+            scene
+                .walls
+                .push(Segment::new(Vec2::new(0.0, 1.0), Vec2::new(10.0, 1.0)));
+            scene
+                .walls
+                .push(Segment::new(Vec2::new(0.0, -1.0), Vec2::new(10.0, -1.0)));
+            let per = options.agents.map(|n| n.div_ceil(2)).unwrap_or(20);
+            for group in 0..2u8 {
+                let (lo, hi, dir) = if group == 0 {
+                    (Vec2::new(-5.6, -3.0), Vec2::new(-1.5, 3.0), 1.0)
+                } else {
+                    (Vec2::new(11.5, -3.0), Vec2::new(15.6, 3.0), -1.0)
+                };
+                let pts = fill(lo, hi, |_| true, per, START_GAP_M, &mut rng)
+                    .ok_or_else(|| too_many(per * 2, 200))?;
+                for p in pts {
+                    let (entry, exit) = if group == 0 { (0.0, 10.0) } else { (10.0, 0.0) };
+                    let goal = Vec2::new(
+                        if group == 0 { 14.5 } else { -4.5 },
+                        (rng.next() - 0.5) * 5.0,
+                    );
+                    scene.spawns.push(Spawn {
+                        position: p,
+                        heading: heading_of(Vec2::new(dir, 0.0)),
+                        age: age_of(35.0, &mut rng),
+                        sex: None,
+                        destination: Destination::Route(Route::new(
+                            vec![
+                                p,
+                                Vec2::new(entry - dir * 0.5, 0.0),
+                                Vec2::new(exit + dir * 0.5, 0.0),
+                                goal,
+                            ],
+                            0.6,
+                        )),
+                        phase: rng.next(),
+                        group,
+                    });
+                }
+            }
+            scene.seconds = options.seconds.unwrap_or(60.0);
+        }
+        ScenarioKind::Bottleneck => {
+            // A room x −8–0, y ±4, with a door 1 m wide at x 0, y ±0.5; open ground beyond.
+            scene.walls = geometry::polyline(&[
+                Vec2::new(0.0, 0.5),
+                Vec2::new(0.0, 4.0),
+                Vec2::new(-8.0, 4.0),
+                Vec2::new(-8.0, -4.0),
+                Vec2::new(0.0, -4.0),
+                Vec2::new(0.0, -0.5),
+            ]);
+            let n = options.agents.unwrap_or(50);
+            let pts = fill(
+                Vec2::new(-7.6, -3.6),
+                Vec2::new(-2.0, 3.6),
+                |_| true,
+                n,
+                START_GAP_M,
+                &mut rng,
+            )
+            .ok_or_else(|| too_many(n, 200))?;
+            for p in pts {
+                let goal = Vec2::new(10.0 + 4.0 * rng.next(), (rng.next() - 0.5) * 12.0);
+                scene.spawns.push(Spawn {
+                    position: p,
+                    heading: heading_of((Vec2::ZERO - p).normalize_or(Vec2::X)),
+                    age: age_of(35.0, &mut rng),
+                    sex: None,
+                    destination: Destination::Route(Route::new(
+                        vec![p, Vec2::new(-0.4, 0.0), Vec2::new(1.0, 0.0), goal],
+                        0.5,
+                    )),
+                    phase: rng.next(),
+                    group: 0,
+                });
+            }
+            scene.seconds = options.seconds.unwrap_or(60.0);
+        }
+        ScenarioKind::Plaza => {
+            let half = super::CrowdConfig::default().half_size;
+            scene.walls = super::plaza_obstacles(half);
+            scene.plaza_agents = options.agents.unwrap_or(300);
+            scene.seconds = options.seconds.unwrap_or(30.0);
+        }
+    }
+    Ok(scene)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_scene_builds_apart_and_clear_of_walls() {
+        for kind in ScenarioKind::ALL {
+            let scene = build(kind, &ScenarioOptions::default()).unwrap();
+            assert!(scene.seconds > 0.0);
+            for (i, a) in scene.spawns.iter().enumerate() {
+                for b in &scene.spawns[i + 1..] {
+                    assert!(
+                        a.position.distance(b.position) >= 0.34,
+                        "{kind}: overlap at start"
+                    );
+                }
+                for w in &scene.walls {
+                    assert!(
+                        w.distance(a.position) >= 0.17,
+                        "{kind}: in a wall at {}",
+                        a.position
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_ring_fills_to_its_density() {
+        for d in RING_DENSITIES {
+            let scene = build(
+                ScenarioKind::Ring,
+                &ScenarioOptions {
+                    density: Some(d),
+                    ..ScenarioOptions::default()
+                },
+            )
+            .unwrap();
+            let n = scene.spawns.len() as f32;
+            assert!((n / ring_area() - d).abs() < 0.01, "{d}: {n}");
+        }
+    }
+
+    #[test]
+    fn bad_options_are_refused() {
+        let bad = ScenarioOptions {
+            density: Some(9.0),
+            ..ScenarioOptions::default()
+        };
+        assert!(matches!(
+            build(ScenarioKind::Ring, &bad),
+            Err(ScenarioError::OutOfRange { .. })
+        ));
+        let crowded = ScenarioOptions {
+            agents: Some(5000),
+            ..ScenarioOptions::default()
+        };
+        assert!(matches!(
+            build(ScenarioKind::Rimea6, &crowded),
+            Err(ScenarioError::TooMany { .. })
+        ));
+        assert!(
+            "nope"
+                .parse::<ScenarioKind>()
+                .unwrap_err()
+                .contains("rimea1")
+        );
+    }
+}

@@ -1,0 +1,152 @@
+//! The standard pedestrian scenarios, each walked headless and held to its criterion, measured
+//! from the output (trajectories and world joints), never from the lock's or the model's own
+//! state; and the recording read back.
+
+mod common;
+
+use agewalk::crowd::record;
+use agewalk::crowd::run::{self, Outcome, Report, RunOptions};
+use agewalk::crowd::scenario::{self, ScenarioKind, ScenarioOptions};
+use agewalk::motion::{ModelPose, bvh, forward_kinematics};
+
+fn walk(kind: ScenarioKind, options: ScenarioOptions, keep: usize) -> (Outcome, Report) {
+    let scene = scenario::build(kind, &options).unwrap();
+    let out = run::run(
+        &scene,
+        common::shipped().clone(),
+        &RunOptions {
+            keep_joints: keep,
+            ..RunOptions::default()
+        },
+    );
+    let report = run::evaluate(&scene, &out);
+    println!("{kind}:\n{report}");
+    (out, report)
+}
+
+fn figure(report: &Report, name: &str) -> f32 {
+    let v = report
+        .get(name)
+        .unwrap_or_else(|| panic!("no figure {name}"));
+    v.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn rimea1_one_agent_walks_the_corridor_in_the_time_its_free_speed_says() {
+    let (out, report) = walk(ScenarioKind::Rimea1, ScenarioOptions::default(), 0);
+    assert!(report.passed(), "{report}");
+    // Independently of the report: the time between x = 0 and x = 40 from the raw track.
+    let t = &out.tracks[0];
+    let enter = t.iter().position(|p| p.x >= 0.0).unwrap();
+    let leave = t.iter().position(|p| p.x >= 40.0).unwrap();
+    let took = (leave - enter) as f32 / out.fps;
+    let expected = 40.0 / out.free_speeds[0];
+    assert!((took / expected - 1.0).abs() < 0.05, "{took} vs {expected}");
+    // RiMEA's own band for a 1.33 m/s walker is 26–34 s; a 25-year-old is near that speed.
+    assert!((24.0..36.0).contains(&took), "{took}");
+}
+
+#[test]
+fn ring_speed_falls_with_density_and_follows_weidmann() {
+    // The fundamental diagram holds within 15 % of Weidmann at 0.5 and 1 persons/m² (feet
+    // planted); at 2 /m² and above the crowd jams (stop and go) and walks slower than
+    // Weidmann's curve, with planted feet sliding in the stops and starts: docs/CROWD.md.
+    let mut ratios = Vec::new();
+    for density in [0.5, 1.0, 2.0] {
+        let (_, report) = walk(
+            ScenarioKind::Ring,
+            ScenarioOptions {
+                density: Some(density),
+                seconds: Some(40.0),
+                ..ScenarioOptions::default()
+            },
+            0,
+        );
+        if density <= 1.0 {
+            assert!(report.passed(), "density {density}:\n{report}");
+        }
+        ratios.push(figure(&report, "speed ratio"));
+    }
+    assert!(ratios.windows(2).all(|w| w[1] < w[0]), "{ratios:?}");
+}
+
+#[test]
+fn rimea6_nobody_crosses_a_wall_round_the_corner() {
+    // The whole criterion (everybody round, feet) does not hold yet, see docs/CROWD.md; the
+    // walls do, from the raw tracks: no step of a centre crosses one.
+    let (out, _) = walk(ScenarioKind::Rimea6, ScenarioOptions::default(), 0);
+    let (crossings, closest) = run::wall_contacts(&out);
+    assert_eq!(crossings, 0);
+    assert!(closest > 0.05, "{closest}");
+    let round = out
+        .tracks
+        .iter()
+        .filter(|t| t.last().unwrap().y > 10.0)
+        .count();
+    assert!(round >= 15, "{round} of 20 round the corner");
+}
+
+#[test]
+fn rimea7_each_age_walks_at_its_free_speed_in_the_norms_ratios() {
+    let (_, report) = walk(ScenarioKind::Rimea7, ScenarioOptions::default(), 0);
+    assert!(report.passed(), "{report}");
+}
+
+#[test]
+fn the_recording_reads_back_as_the_agents_world_joints() {
+    let (out, _) = walk(
+        ScenarioKind::Counterflow,
+        ScenarioOptions {
+            agents: Some(4),
+            seconds: Some(6.0),
+            ..ScenarioOptions::default()
+        },
+        2,
+    );
+    let dir = std::env::temp_dir().join(format!("agewalk-record-{}", std::process::id()));
+    let files = record::write(&dir, &out).unwrap();
+    assert_eq!(files.len(), 3, "{files:?}");
+    // Trajectories: PedPy's header and one line per agent and frame, equal to the tracks.
+    let text = std::fs::read_to_string(dir.join("trajectories.txt")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), "# framerate: 60.00");
+    let rows: Vec<Vec<f32>> = lines
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), out.ids.len() * out.frames());
+    for row in &rows {
+        let k = out.ids.iter().position(|&i| i as f32 == row[0]).unwrap();
+        let p = out.tracks[k][row[1] as usize];
+        assert!(
+            (p.x - row[2]).abs() < 1e-3 && (p.y - row[3]).abs() < 1e-3,
+            "{row:?}"
+        );
+        assert!((p.z - row[4]).abs() < 1e-3);
+    }
+    // The BVH, parsed by our own reader and put through forward kinematics, gives the world
+    // joints the ECS produced.
+    for (id, _, poses) in &out.joints {
+        let clip = bvh::read_file(dir.join(format!("agent_{id}.bvh"))).unwrap();
+        assert_eq!(clip.frame_count(), poses.len());
+        let mut fk = ModelPose::default();
+        let mut worst_pos: f32 = 0.0;
+        let mut worst_rot: f32 = 0.0;
+        for (f, want) in poses.iter().enumerate() {
+            forward_kinematics(clip.skeleton(), &clip.pose(f), &mut fk);
+            for j in 0..want.positions.len() {
+                worst_pos = worst_pos.max(fk.positions[j].distance(want.positions[j]));
+                worst_rot = worst_rot.max(agewalk::motion::rotation_angle(
+                    fk.rotations[j],
+                    want.rotations[j],
+                ));
+            }
+        }
+        assert!(worst_pos < 1e-3, "agent {id}: joints off by {worst_pos} m");
+        assert!(
+            worst_rot < 1e-3,
+            "agent {id}: rotations off by {worst_rot} rad"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

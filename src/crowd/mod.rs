@@ -397,18 +397,21 @@ impl CrowdDynamics {
 /// within a step. Still about the planted foot, so the feet stay locked.
 pub const CROWD_TURN_RATE: f32 = 2.0;
 
-/// The plaza's benches, 3 × 0.6 m, as obstacles: four round the centre and two at the edges
-/// (ground coordinates; centre, size, angle), for the demo to draw and the model to avoid.
+/// The plaza's benches, 3 × 0.6 m, just outside the walking area at its edges (ground
+/// coordinates; centre, size, angle counter-clockwise): the demo draws them, the speed model
+/// (`Steering::SpeedModel`) avoids them. Outside, because the plaza's default steering (the
+/// separation rule) has no walls.
 pub fn plaza_benches(half_size: f32) -> Vec<(Vec2, Vec2, f32)> {
-    let e = half_size * 0.6;
+    let h = half_size + 2.0;
     let size = Vec2::new(3.0, 0.6);
+    let across = std::f32::consts::FRAC_PI_2;
     vec![
-        (Vec2::new(6.0, 0.0), size, std::f32::consts::FRAC_PI_2),
-        (Vec2::new(-6.0, 0.0), size, std::f32::consts::FRAC_PI_2),
-        (Vec2::new(0.0, 6.0), size, 0.0),
-        (Vec2::new(0.0, -6.0), size, 0.0),
-        (Vec2::new(e, e), size, std::f32::consts::FRAC_PI_4),
-        (Vec2::new(-e, -e), size, std::f32::consts::FRAC_PI_4),
+        (Vec2::new(0.0, h), size, 0.0),
+        (Vec2::new(0.0, -h), size, 0.0),
+        (Vec2::new(h, 0.0), size, across),
+        (Vec2::new(-h, 0.0), size, across),
+        (Vec2::new(8.0, h), size, 0.0),
+        (Vec2::new(-8.0, -h), size, 0.0),
     ]
 }
 

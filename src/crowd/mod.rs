@@ -451,6 +451,28 @@ type SteeredAgent<'a> = (
     Option<&'a mut Goal>,
 );
 
+/// The unit direction an agent at `p` wants: along its [`Goal`], or to its plaza goal (a new
+/// one on arrival, within 1.5 m); zero to stand.
+fn wanted_direction(
+    p: Vec2,
+    goal: Option<Mut<Goal>>,
+    crowd: Option<Mut<CrowdAgent>>,
+    config: &CrowdConfig,
+) -> Vec2 {
+    if let Some(mut goal) = goal {
+        goal.0.direction(p)
+    } else if let Some(mut agent) = crowd {
+        if p.distance(agent.goal) < 1.5 {
+            let mut rng = agent.rng;
+            agent.goal = random_point(&mut rng, config.half_size * 0.9);
+            agent.rng = rng;
+        }
+        (agent.goal - p).normalize_or(Vec2::Y)
+    } else {
+        Vec2::ZERO
+    }
+}
+
 /// The agents [`steer`] steers: the plaza's and those with a [`Goal`].
 type Steered = Or<(With<CrowdAgent>, With<Goal>)>;
 
@@ -479,19 +501,7 @@ pub fn steer(
         goals.clear();
         for (walker, _, transform, crowd, goal) in &mut agents {
             let p = Vec2::new(transform.translation.x, transform.translation.z);
-            let target = if let Some(mut goal) = goal {
-                p + goal.0.direction(p)
-            } else if let Some(mut agent) = crowd {
-                if p.distance(agent.goal) < 1.5 {
-                    let half = config.half_size * 0.9;
-                    let mut rng = agent.rng;
-                    agent.goal = random_point(&mut rng, half);
-                    agent.rng = rng;
-                }
-                agent.goal
-            } else {
-                p
-            };
+            let target = p + wanted_direction(p, goal, crowd, &config);
             positions.push(p);
             facings.push(Vec2::new(walker.heading().sin(), walker.heading().cos()));
             goals.push(target);
@@ -506,19 +516,7 @@ pub fn steer(
     peds.clear();
     for (walker, _, transform, crowd, goal) in &mut agents {
         let p = Vec2::new(transform.translation.x, transform.translation.z);
-        let desired = if let Some(mut goal) = goal {
-            goal.0.direction(p)
-        } else if let Some(mut agent) = crowd {
-            if p.distance(agent.goal) < 1.5 {
-                let half = config.half_size * 0.9;
-                let mut rng = agent.rng;
-                agent.goal = random_point(&mut rng, half);
-                agent.rng = rng;
-            }
-            (agent.goal - p).normalize_or(Vec2::Y)
-        } else {
-            Vec2::ZERO
-        };
+        let desired = wanted_direction(p, goal, crowd, &config);
         // Before its first frame an agent's free speed is unknown: a typical one stands in.
         let free = walker.free_speed();
         let facing = if walker.is_started() {

@@ -362,17 +362,8 @@ impl FootLock {
             if turn.abs() < 1e-7 || !turn.is_finite() {
                 continue;
             }
-            let chain = base.leg_chain(side);
-            let r = Quat::from_rotation_y(turn);
             let centre = base.support_point(model, side, Support::Heel);
-            let ankle = model.positions[chain.joints[2]];
-            two_bone_ik(
-                model,
-                chain,
-                centre + r * (ankle - centre),
-                input.flexion_axis,
-            );
-            turn_end(model, chain, r);
+            turn_foot_about(input, model, side, centre, Quat::from_rotation_y(turn));
         }
     }
 
@@ -640,6 +631,20 @@ fn pitch_onto_floor(
     turn_end(model, chain, r);
 }
 
+/// Turns `side`'s foot by `r` about the point `centre` (model space): the ankle moves by the
+/// turn, the leg follows by IK, and the foot's end turns with it.
+fn turn_foot_about(input: &LockInput, model: &mut ModelPose, side: Side, centre: Vec3, r: Quat) {
+    let chain = input.base.leg_chain(side);
+    let ankle = model.positions[chain.joints[2]];
+    two_bone_ik(
+        model,
+        chain,
+        centre + r * (ankle - centre),
+        input.flexion_axis,
+    );
+    turn_end(model, chain, r);
+}
+
 /// Pitches each planted foot about its support point, by [`LockInput::stand`] of the way, so
 /// that its heel and ball stand level (flat on the floor), the leg following by IK.
 fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose) {
@@ -669,17 +674,14 @@ fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose) {
         if turn.abs() < 1e-6 || !turn.is_finite() {
             continue;
         }
-        let r = Quat::from_axis_angle(axis, turn);
         let centre = base.support_point(model, side, support);
-        let chain = base.leg_chain(side);
-        let ankle = model.positions[chain.joints[2]];
-        two_bone_ik(
+        turn_foot_about(
+            input,
             model,
-            chain,
-            centre + r * (ankle - centre),
-            input.flexion_axis,
+            side,
+            centre,
+            Quat::from_axis_angle(axis, turn),
         );
-        turn_end(model, chain, r);
     }
 }
 

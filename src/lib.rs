@@ -2,6 +2,7 @@
 #![forbid(unsafe_code)]
 
 pub mod age;
+pub mod body;
 pub mod crowd;
 pub mod ecs;
 pub mod gait;

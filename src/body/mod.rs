@@ -17,9 +17,14 @@
 //! the forearm; without toes the shoe is bound to the ankle alone and ends at the ankle's end
 //! site; without arms there are none.
 //!
+//! [`skinning`] packs posed joints for the GPU and holds a CPU reference of the shader's
+//! skinning; [`look`] draws each agent's colours.
+//!
 
 mod loft;
+pub mod look;
 mod shape;
+pub mod skinning;
 
 use glam::{Quat, Vec3};
 

@@ -1,10 +1,12 @@
 //! The crowd demo: hundreds of people of mixed ages walk across a plaza, each walking like their
-//! age (posture, stride, arm swing) with feet that stay planted, coloured by decade (teal 20s →
-//! magenta 90s). The overlay edits the age mix live.
+//! age (posture, stride, arm swing) with feet that stay planted, each drawn as a skinned body in
+//! their own clothes, skin tone and (greying) hair; the panel can colour the clothes by decade
+//! instead (teal 20s → magenta 90s). The overlay edits the age mix live.
 //!
 //! ```sh
 //! cargo run --release --features demo --example crowd -- [--agents N] [--seed S] [--clip FILE.bvh]
-//!     [--screenshot OUT.png --frames K] [--no-overlay]
+//!     [--screenshot OUT.png --frames K] [--no-overlay] [--markers] [--close | --eye-level]
+//!     [--offscreen] [--colour-by-age] [--boxes]
 //! ```
 //!
 //! Camera: the free camera (WASD/arrows to move, hold the left mouse button and drag to look,
@@ -16,7 +18,9 @@ use std::path::PathBuf;
 use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkPlugin, BaseClip};
 use agewalk::overlay::{OverlayMessage, OverlayPlugin, Selected};
-use agewalk::render::{DebugDraw, MannequinPlugin, ScreenshotAndExit, ScreenshotPlugin};
+use agewalk::render::{
+    BodyPlugin, BoxMannequinPlugin, DebugDraw, OffscreenPlugin, ScreenshotAndExit, ScreenshotPlugin,
+};
 use bevy::asset::RenderAssetUsages;
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
 use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
@@ -54,6 +58,19 @@ struct Args {
     /// Start with the camera close to the plaza's centre.
     #[arg(long)]
     close: bool,
+    /// Render without a window into a 1280 × 720 image (no display needed): with
+    /// `--screenshot` save it, else time `--frames` frames and print the frame time.
+    #[arg(long)]
+    offscreen: bool,
+    /// Clothes in the colours of the agents' decades.
+    #[arg(long)]
+    colour_by_age: bool,
+    /// Draw the old box mannequins (one entity per bone) instead of the bodies: a debug view.
+    #[arg(long)]
+    boxes: bool,
+    /// Start with the camera at eye level (1.6 m) near the plaza's centre.
+    #[arg(long)]
+    eye_level: bool,
     /// Start with this agent (by index) picked, its window open.
     #[arg(long)]
     select: Option<u32>,
@@ -71,15 +88,19 @@ fn main() -> AppExit {
         }
     };
     let mut app = App::new();
-    app.add_plugins(agewalk::render::demo_plugins("agewalk crowd"))
-        .insert_resource(WinitSettings::continuous())
-        .insert_resource(ClearColor(Color::srgb(0.62, 0.75, 0.88)))
-        .add_plugins((
-            AgeWalkPlugin::default(),
-            CrowdPlugin,
-            MannequinPlugin,
-            FreeCameraPlugin,
-        ))
+    if args.offscreen {
+        app.add_plugins(agewalk::render::offscreen_plugins())
+            .add_plugins(OffscreenPlugin {
+                width: 1280,
+                height: 720,
+                frames: args.frames,
+            });
+    } else {
+        app.add_plugins(agewalk::render::demo_plugins("agewalk crowd"))
+            .insert_resource(WinitSettings::continuous());
+    }
+    app.insert_resource(ClearColor(Color::srgb(0.62, 0.75, 0.88)))
+        .add_plugins((AgeWalkPlugin::default(), CrowdPlugin, FreeCameraPlugin))
         .insert_resource(CrowdConfig {
             agents: args.agents,
             seed: args.seed,
@@ -99,15 +120,19 @@ fn main() -> AppExit {
             frames: args.frames,
         });
     }
-    if !args.no_overlay {
+    if !args.no_overlay && !args.offscreen {
         app.add_plugins(OverlayPlugin);
     }
-    if args.markers {
-        app.insert_resource(DebugDraw {
-            stance_markers: true,
-            skeleton: false,
-        });
+    if args.boxes {
+        app.add_plugins(BoxMannequinPlugin);
+    } else {
+        app.add_plugins(BodyPlugin);
     }
+    app.insert_resource(DebugDraw {
+        stance_markers: args.markers,
+        colour_by_age: args.colour_by_age,
+        ..default()
+    });
     app.run()
 }
 
@@ -245,7 +270,9 @@ fn scene(
     });
     commands.spawn((
         Camera3d::default(),
-        if args.close {
+        if args.eye_level {
+            Transform::from_xyz(0.0, 1.6, 7.0).looking_at(Vec3::new(0.0, 1.0, 0.0), Vec3::Y)
+        } else if args.close {
             Transform::from_xyz(0.0, 4.0, 9.0).looking_at(Vec3::new(0.0, 0.5, 0.0), Vec3::Y)
         } else {
             Transform::from_xyz(0.0, 16.0, 30.0).looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::Y)

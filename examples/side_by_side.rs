@@ -1,6 +1,7 @@
-//! A labelled line-up for judging the walks by eye, all walking on the spot in side view: the same
-//! walk at ages 20, 40, 60, 70, 80 and 90 (front row), and the four posture types at curvature 0.5
-//! (middle row) and 1.0 (back row).
+//! A labelled line-up for judging the walks by eye, all walking on the spot in a true side view
+//! (orthographic, in profile, a ground line and a height grid every 25 cm behind them): the same
+//! walk at ages 20, 40, 60, 70, 80 and 90, then the four posture types at full curvature — the
+//! trunk bend, knee flexion and stride read at a glance, as in the figures of the source paper.
 //!
 //! ```sh
 //! cargo run --release --example side_by_side -- [--screenshot OUT.png --frames K]
@@ -10,7 +11,7 @@ use std::path::PathBuf;
 
 use agewalk::age::{AgeParams, PostureType};
 use agewalk::ecs::{AgeWalk, AgeWalkPlugin, BaseClip, WalkMode};
-use agewalk::render::{MannequinPlugin, ScreenshotAndExit, ScreenshotPlugin};
+use agewalk::render::{BodyPlugin, ScreenshotAndExit, ScreenshotPlugin};
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
 use bevy::prelude::*;
 use bevy::winit::WinitSettings;
@@ -47,7 +48,7 @@ fn main() -> AppExit {
         .insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
         .add_plugins((
             AgeWalkPlugin::default(),
-            MannequinPlugin,
+            BodyPlugin,
             FreeCameraPlugin,
             EguiPlugin::default(),
         ))
@@ -69,45 +70,78 @@ fn setup(
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    let side = std::f32::consts::FRAC_PI_2; // walking towards +X: seen from the side
-    let mut spawn = |walk: AgeWalk, x: f32, z: f32, label: String| {
+    let side = std::f32::consts::FRAC_PI_2; // walking towards +X: seen in profile from +Z
+    let mut figures: Vec<(AgeWalk, String)> = [20.0, 40.0, 60.0, 70.0, 80.0, 90.0]
+        .into_iter()
+        .map(|age| (AgeWalk::from_age(age), format!("age {age}")))
+        .collect();
+    for t in PostureType::ALL {
+        let p = AgeParams {
+            posture: Some(t),
+            curvature: 1.0,
+            ..default()
+        };
+        figures.push((AgeWalk::from_params(p), format!("{t}")));
+    }
+    for (i, (walk, label)) in figures.into_iter().enumerate() {
         commands.spawn((
             walk,
             WalkMode::InPlace,
-            Transform::from_xyz(x, 0.0, z).with_rotation(Quat::from_rotation_y(side)),
+            Transform::from_xyz(SPACING * i as f32, 0.0, 0.0)
+                .with_rotation(Quat::from_rotation_y(side)),
             Label(label),
         ));
-    };
-    for (i, age) in [20.0, 40.0, 60.0, 70.0, 80.0, 90.0].into_iter().enumerate() {
-        spawn(
-            AgeWalk::from_age(age),
-            i as f32 * 1.3,
-            0.0,
-            format!("age {age}"),
-        );
     }
-    for (row, c) in [(1.0, 0.5), (2.0, 1.0)] {
-        for (i, t) in PostureType::ALL.into_iter().enumerate() {
-            let p = AgeParams {
-                posture: Some(t),
-                curvature: c,
-                ..default()
-            };
-            spawn(
-                AgeWalk::from_params(p),
-                0.65 + i as f32 * 1.7,
-                -2.8 * row,
-                format!("{t} {c}"),
-            );
-        }
-    }
+    let width = SPACING * 10.0;
+    let centre = SPACING * 4.5;
+    // The floor, a ground line and a height grid behind the figures (every 0.25 m, darker
+    // every 0.5 m, up to 2 m).
     commands.spawn((
-        Mesh3d(meshes.add(Plane3d::default().mesh().size(30.0, 20.0))),
+        Mesh3d(meshes.add(Plane3d::default().mesh().size(width + 6.0, 6.0))),
         MeshMaterial3d(materials.add(StandardMaterial {
-            base_color: Color::srgb(0.75, 0.75, 0.72),
+            base_color: Color::srgb(0.78, 0.78, 0.75),
             perceptual_roughness: 1.0,
             ..default()
         })),
+        Transform::from_xyz(centre, 0.0, 0.0),
+    ));
+    let line = meshes.add(Cuboid::new(1.0, 1.0, 1.0));
+    let dark = materials.add(StandardMaterial {
+        base_color: Color::srgb(0.15, 0.15, 0.15),
+        unlit: true,
+        ..default()
+    });
+    let light = materials.add(StandardMaterial {
+        base_color: Color::srgb(0.6, 0.62, 0.66),
+        unlit: true,
+        ..default()
+    });
+    commands.spawn((
+        Mesh3d(meshes.add(Cuboid::new(width + 6.0, 3.0, 0.02))),
+        MeshMaterial3d(materials.add(StandardMaterial {
+            base_color: Color::srgb(0.93, 0.93, 0.9),
+            unlit: true,
+            ..default()
+        })),
+        Transform::from_xyz(centre, 1.5, -1.0),
+    ));
+    for k in 0..=8 {
+        let y = 0.25 * k as f32;
+        let major = k % 2 == 0;
+        commands.spawn((
+            Mesh3d(line.clone()),
+            MeshMaterial3d(if k == 0 { dark.clone() } else { light.clone() }),
+            Transform::from_xyz(centre, y.max(0.004), -0.98).with_scale(Vec3::new(
+                width + 1.0,
+                if major { 0.012 } else { 0.005 },
+                0.01,
+            )),
+        ));
+    }
+    commands.spawn((
+        Mesh3d(line),
+        MeshMaterial3d(dark),
+        Transform::from_xyz(centre, 0.0, 0.6).with_scale(Vec3::new(width + 1.0, 0.01, 0.01)),
     ));
     commands.spawn((
         DirectionalLight {
@@ -115,19 +149,29 @@ fn setup(
             shadow_maps_enabled: true,
             ..default()
         },
-        Transform::from_xyz(-4.0, 10.0, 8.0).looking_at(Vec3::new(3.0, 0.0, -2.0), Vec3::Y),
+        Transform::from_xyz(2.0, 8.0, 10.0).looking_at(Vec3::new(centre, 0.0, 0.0), Vec3::Y),
     ));
     commands.insert_resource(GlobalAmbientLight {
         color: Color::WHITE,
-        brightness: 400.0,
+        brightness: 600.0,
         ..default()
     });
+    // A true side view: orthographic, level, from +Z.
     commands.spawn((
         Camera3d::default(),
-        Transform::from_xyz(3.25, 6.0, 7.5).looking_at(Vec3::new(3.25, 0.3, -2.9), Vec3::Y),
+        Projection::Orthographic(OrthographicProjection {
+            scaling_mode: bevy::camera::ScalingMode::FixedHorizontal {
+                viewport_width: width + 0.6,
+            },
+            ..OrthographicProjection::default_3d()
+        }),
+        Transform::from_xyz(centre, 1.05, 10.0).looking_at(Vec3::new(centre, 1.05, 0.0), Vec3::Y),
         FreeCamera::default(),
     ));
 }
+
+/// Metres between the figures.
+const SPACING: f32 = 1.0;
 
 /// Draws each agent's label over its head.
 fn labels(
@@ -140,7 +184,7 @@ fn labels(
         return Ok(());
     };
     for (i, (t, label)) in agents.iter().enumerate() {
-        let Ok(p) = camera.world_to_viewport(cam_t, t.translation + Vec3::Y * 0.95) else {
+        let Ok(p) = camera.world_to_viewport(cam_t, t.translation + Vec3::Y * 2.05) else {
             continue;
         };
         egui::Area::new(egui::Id::new(("label", i)))

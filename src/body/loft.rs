@@ -105,14 +105,31 @@ impl Tube<'_> {
             mesh.indices
                 .extend([start_pole, ring(0, i + 1), ring(0, i)]);
         }
+        // Each band between two rings takes the regions of its lower ring, so colours change
+        // sharply at a ring: where the upper ring's vertex is of another region, the band uses
+        // a copy of it in the lower one's region (a seam whose normals are shared).
+        let mut copies: Vec<Option<u32>> = vec![None; rings.len() * n];
         for r in 0..rings.len() - 1 {
+            let mut upper = |i: usize, mesh: &mut BodyMesh| -> u32 {
+                let (lo, hi) = (ring(r, i) as usize, ring(r + 1, i));
+                let region = mesh.regions[lo];
+                if mesh.regions[hi as usize] == region {
+                    return hi;
+                }
+                let slot = &mut copies[(r + 1) * n + i % n];
+                if let Some(c) = *slot {
+                    return c;
+                }
+                let c = mesh.positions.len() as u32;
+                let (p, w) = (mesh.positions[hi as usize], mesh.weights[hi as usize]);
+                mesh.push(p, &w, region);
+                mesh.seams.push((hi, c));
+                *slot = Some(c);
+                c
+            };
             for i in 0..n {
-                let (a, b, c, d) = (
-                    ring(r, i),
-                    ring(r, i + 1),
-                    ring(r + 1, i + 1),
-                    ring(r + 1, i),
-                );
+                let (a, b) = (ring(r, i), ring(r, i + 1));
+                let (c, d) = (upper(i + 1, mesh), upper(i, mesh));
                 mesh.indices.extend([a, b, d, b, c, d]);
             }
         }

@@ -143,6 +143,8 @@ pub struct BodyMesh {
     pub regions: Vec<Region>,
     /// Triangles, counter-clockwise seen from outside.
     pub indices: Vec<u32>,
+    /// Vertex pairs at one place (where the region changes) that share a normal.
+    seams: Vec<(u32, u32)>,
 }
 
 impl BodyMesh {
@@ -168,6 +170,11 @@ impl BodyMesh {
             for i in [a, b, c] {
                 acc[i] += n;
             }
+        }
+        for &(a, b) in &self.seams {
+            let sum = acc[a as usize] + acc[b as usize];
+            acc[a as usize] = sum;
+            acc[b as usize] = sum;
         }
         for (n, a) in self.normals.iter_mut().zip(acc) {
             *n = a.normalize_or(Vec3::Y);

@@ -268,7 +268,7 @@ fn trunk(input: &BindInput, lod: Lod, fr: &Frame, m: &Measures, top: Vec3, mesh:
         knot(0.42 * neck_s, 0.85 * hip_a, 0.92 * tr, 0.0, H | M),
         knot(0.62 * neck_s, 0.86 * sh, 1.12 * tr, 0.12 * tr, ALL),
         knot(0.8 * neck_s, 0.93 * sh, 1.08 * tr, 0.08 * tr, H),
-        knot(0.93 * neck_s, 0.92 * sh, 0.9 * tr, 0.0, H | M),
+        knot(0.93 * neck_s, 0.98 * sh, 0.9 * tr, 0.0, H | M),
         knot(
             neck_s + 0.2 * (chin - neck_s),
             0.45 * sh,
@@ -443,7 +443,7 @@ fn arm(input: &BindInput, side: Side, lod: Lod, fr: &Frame, m: &Measures, mesh: 
     let r = m.arm;
     let at = |seg, f| path.at_knot(seg, f);
     let arm = [
-        (0, -0.15, 0.85, 0.85, ALL),
+        (0, -0.08, 0.85, 0.85, ALL),
         (0, 0.05, 1.0, 0.95, H | M),
         (0, 0.3, 0.95, 0.92, H),
         (0, 0.6, 0.87, 0.85, H | M),
@@ -485,7 +485,7 @@ fn arm(input: &BindInput, side: Side, lod: Lod, fr: &Frame, m: &Measures, mesh: 
     Tube {
         stations,
         sides: n,
-        caps: (0.5 * r, (path.length() - last).max(0.1 * r)),
+        caps: (0.35 * r, (path.length() - last).max(0.1 * r)),
         cap_rings: caps,
         region: &region,
     }

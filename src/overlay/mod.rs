@@ -305,6 +305,10 @@ fn panel(
                 "stance-foot markers (green: pivot)",
             );
             ui.checkbox(&mut draw.skeleton, "skeleton lines");
+            ui.checkbox(
+                &mut draw.colour_by_age,
+                "colour by age (clothes in decade colours)",
+            );
             let mut paused = time.is_paused();
             if ui.checkbox(&mut paused, "pause").changed() {
                 if paused { time.pause() } else { time.unpause() }

@@ -72,7 +72,7 @@ pub struct Look {
     pub srgb: [[f32; 3]; 5],
 }
 
-/// A small deterministic hash (SplitMix64).
+/// A small deterministic hash (`SplitMix64`).
 fn mix(mut x: u64) -> u64 {
     x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
     x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

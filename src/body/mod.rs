@@ -98,7 +98,7 @@ impl Weights {
     pub fn from_pairs(pairs: &[(usize, f32)], fallback: usize) -> Weights {
         let mut merged: Vec<(usize, f32)> = Vec::with_capacity(pairs.len());
         for &(j, w) in pairs {
-            if !(w > 1e-4) {
+            if w.is_nan() || w <= 1e-4 {
                 continue;
             }
             match merged.iter_mut().find(|(k, _)| *k == j) {

@@ -107,7 +107,7 @@ fn check(name: &str, g: &WalkGenerator, lod: Lod, mesh: &BodyMesh, pose: &ModelP
     let skel = g.base.skeleton();
     let n = mesh.positions.len();
     assert!(
-        n > 0 && mesh.indices.len() % 3 == 0,
+        n > 0 && mesh.indices.len().is_multiple_of(3),
         "{name} {lod:?}: empty mesh"
     );
     assert_eq!(mesh.normals.len(), n);

@@ -1,10 +1,12 @@
 //! The crowd demo: hundreds of people of mixed ages walk across a plaza, each walking like their
-//! age (posture, stride, arm swing) with feet that stay planted, coloured by decade (teal 20s →
-//! magenta 90s). The overlay edits the age mix live.
+//! age (posture, stride, arm swing) with feet that stay planted, each drawn as a skinned body in
+//! their own clothes, skin tone and (greying) hair; the panel can colour the clothes by decade
+//! instead (teal 20s → magenta 90s). The overlay edits the age mix live.
 //!
 //! ```sh
 //! cargo run --release --features demo --example crowd -- [--agents N] [--seed S] [--clip FILE.bvh]
-//!     [--screenshot OUT.png --frames K] [--no-overlay] [--scenario NAME] [--record DIR]
+//!     [--screenshot OUT.png --frames K] [--no-overlay] [--markers] [--close | --eye-level]
+//!     [--offscreen] [--colour-by-age] [--boxes] [--scenario NAME] [--record DIR]
 //! ```
 //!
 //! `--scenario` loads one of the standard pedestrian scenarios (rimea1, ring, rimea6, rimea7,
@@ -21,7 +23,9 @@ use std::path::PathBuf;
 use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkPlugin, BaseClip};
 use agewalk::overlay::{OverlayMessage, OverlayPlugin, Selected};
-use agewalk::render::{DebugDraw, MannequinPlugin, ScreenshotAndExit, ScreenshotPlugin};
+use agewalk::render::{
+    BodyPlugin, BoxMannequinPlugin, DebugDraw, OffscreenPlugin, ScreenshotAndExit, ScreenshotPlugin,
+};
 use bevy::asset::RenderAssetUsages;
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
 use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
@@ -44,7 +48,7 @@ struct Args {
     /// The ring scenario's density (persons/m²).
     #[arg(long)]
     density: Option<f32>,
-    /// Record the walk into this folder (trajectories.txt and agent_ID.bvh), written on exit.
+    /// Record the walk into this folder (`trajectories.txt` and `agent_ID.bvh`), written on exit.
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
     /// How many agents get a BVH when recording.
@@ -72,6 +76,19 @@ struct Args {
     /// Start with the camera close to the plaza's centre.
     #[arg(long)]
     close: bool,
+    /// Render without a window into a 1280 × 720 image (no display needed): with
+    /// `--screenshot` save it, else time `--frames` frames and print the frame time.
+    #[arg(long)]
+    offscreen: bool,
+    /// Clothes in the colours of the agents' decades.
+    #[arg(long)]
+    colour_by_age: bool,
+    /// Draw the old box mannequins (one entity per bone) instead of the bodies: a debug view.
+    #[arg(long)]
+    boxes: bool,
+    /// Start with the camera at eye level (1.6 m) near the plaza's centre.
+    #[arg(long)]
+    eye_level: bool,
     /// Start with this agent (by index) picked, its window open.
     #[arg(long)]
     select: Option<u32>,
@@ -88,7 +105,7 @@ fn main() -> AppExit {
             return AppExit::from_code(2);
         }
     };
-    let scene = match args.scenario {
+    let scenario = match args.scenario {
         Some(kind) => {
             let options = agewalk::crowd::scenario::ScenarioOptions {
                 agents: args.agents,
@@ -107,15 +124,19 @@ fn main() -> AppExit {
         None => None,
     };
     let mut app = App::new();
-    app.add_plugins(agewalk::render::demo_plugins("agewalk crowd"))
-        .insert_resource(WinitSettings::continuous())
-        .insert_resource(ClearColor(Color::srgb(0.62, 0.75, 0.88)))
-        .add_plugins((
-            AgeWalkPlugin::default(),
-            CrowdPlugin,
-            MannequinPlugin,
-            FreeCameraPlugin,
-        ))
+    if args.offscreen {
+        app.add_plugins(agewalk::render::offscreen_plugins())
+            .add_plugins(OffscreenPlugin {
+                width: 1280,
+                height: 720,
+                frames: args.frames,
+            });
+    } else {
+        app.add_plugins(agewalk::render::demo_plugins("agewalk crowd"))
+            .insert_resource(WinitSettings::continuous());
+    }
+    app.insert_resource(ClearColor(Color::srgb(0.62, 0.75, 0.88)))
+        .add_plugins((AgeWalkPlugin::default(), CrowdPlugin, FreeCameraPlugin))
         .insert_resource(CrowdConfig {
             agents: args.agents.unwrap_or(400),
             seed: args.seed,
@@ -126,8 +147,8 @@ fn main() -> AppExit {
         .add_systems(Update, (follow_toggle, follow, preselect))
         .add_plugins(ScreenshotPlugin);
     agewalk::ecs::share_clip(&mut app, clip);
-    if let Some(scene) = &scene {
-        agewalk::crowd::run::spawn_scene(app.world_mut(), scene);
+    if let Some(scenario) = &scenario {
+        agewalk::crowd::run::spawn_scene(app.world_mut(), scenario);
     }
     if let Some(dir) = &args.record {
         app.add_plugins(agewalk::crowd::record::RecordPlugin {
@@ -145,15 +166,19 @@ fn main() -> AppExit {
             frames: args.frames,
         });
     }
-    if !args.no_overlay {
+    if !args.no_overlay && !args.offscreen {
         app.add_plugins(OverlayPlugin);
     }
-    if args.markers {
-        app.insert_resource(DebugDraw {
-            stance_markers: true,
-            skeleton: false,
-        });
+    if args.boxes {
+        app.add_plugins(BoxMannequinPlugin);
+    } else {
+        app.add_plugins(BodyPlugin);
     }
+    app.insert_resource(DebugDraw {
+        stance_markers: args.markers,
+        colour_by_age: args.colour_by_age,
+        ..default()
+    });
     app.run()
 }
 
@@ -327,6 +352,8 @@ fn scene(
         if let Some((centre, extent)) = scenario_view {
             Transform::from_xyz(centre.x, extent * 0.7 + 4.0, centre.y + extent * 0.8 + 4.0)
                 .looking_at(Vec3::new(centre.x, 0.0, centre.y), Vec3::Y)
+        } else if args.eye_level {
+            Transform::from_xyz(0.0, 1.6, 7.0).looking_at(Vec3::new(0.0, 1.0, 0.0), Vec3::Y)
         } else if args.close {
             Transform::from_xyz(0.0, 4.0, 9.0).looking_at(Vec3::new(0.0, 0.5, 0.0), Vec3::Y)
         } else {

@@ -48,7 +48,8 @@ pub fn trajectories_text(out: &Outcome) -> String {
     let _ = writeln!(s, "# framerate: {:.2}", out.fps);
     let _ = writeln!(
         s,
-        "# agewalk trajectories: id frame x y z (m); x, y = Bevy X, Z (ground); z = Bevy Y"
+        "# id frame x/m y/m z/m: agewalk trajectories, in m; x, y = Bevy X, Z (the ground \
+         under the pelvis); z = Bevy Y"
     );
     for f in 0..frames {
         for (k, id) in out.ids.iter().enumerate() {

@@ -128,6 +128,8 @@ pub struct Avoidance {
     /// Per cell, the start of its run in `order` (one more entry than cells).
     starts: Vec<u32>,
     cell_of: Vec<u32>,
+    /// Per cell, the next free place in `order` while filling it.
+    fill: Vec<u32>,
 }
 
 impl Avoidance {
@@ -172,10 +174,11 @@ impl Avoidance {
         }
         self.order.clear();
         self.order.resize(agents.len(), 0);
-        let mut fill: Vec<u32> = self.starts[..cells].to_vec();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.starts[..cells]);
         for (i, &c) in self.cell_of.iter().enumerate() {
-            self.order[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
+            self.order[self.fill[c as usize] as usize] = i as u32;
+            self.fill[c as usize] += 1;
         }
     }
 
@@ -267,6 +270,8 @@ impl Avoidance {
         let v0 = me.free_speed.max(0.0);
         // The speed along a direction: the model's, limited by the gap along the way the agent
         // faces while it turns, and slowed for the turn.
+        // The gap along the way it faces, searched once and only if a turn needs it.
+        let facing_gap = std::cell::OnceCell::new();
         let speed_along = |d: Vec2| {
             let mut v = (self.spacing(model, agents, walls, i, d) / model.time_gap).min(v0);
             let turn = facing.dot(d);
@@ -274,7 +279,8 @@ impl Avoidance {
                 // Walking, it must not run into someone on its current line while it turns;
                 // standing, its first step is short and already turns.
                 if me.velocity.length() >= STANDING_SPEED {
-                    let ahead = self.spacing(model, agents, walls, i, facing);
+                    let ahead =
+                        *facing_gap.get_or_init(|| self.spacing(model, agents, walls, i, facing));
                     v = v.min(ahead / model.facing_time_gap);
                 }
                 v *= turn.max(model.turn_floor);

@@ -7,6 +7,9 @@
 //! - `pose_pipeline`: one agent's frame without Bevy (sample → deform → FK → stance lock →
 //!   world joints) per posture type (curvature 1, stride reduction 0.3), against the reference
 //!   deformation (`Deformer::deform` + forward kinematics, no lock) of the same poses;
+//! - `deform_four`: the runtime deformation (sample → scale → bend → FK) of four agents of
+//!   different postures and phases: `scalar` (four `deform_model` calls) against `lanes` (one
+//!   `deform_model_lanes` call, one agent per SIMD lane), the same poses;
 //! - `clip_load`: reading the shipped clip and cutting its base cycle (what a loaded clip needs
 //!   before the first agent walks), and the whole asset with its age-model calibration.
 //!
@@ -19,7 +22,10 @@
 
 use std::hint::black_box;
 
-use agewalk::age::{AgeParams, DeformScratch, JointSet, ModelScratch, PostureType, PreparedDeform};
+use agewalk::age::{
+    AgeParams, DeformScratch, JointSet, LANES, LaneScratch, ModelScratch, PostureType,
+    PreparedDeform,
+};
 use agewalk::locomotion::{FootLock, LockInput, WalkGenerator};
 use agewalk::motion::cycle::{CycleParams, GaitCycle};
 use agewalk::motion::{LoadOptions, ModelPose, Pose, bvh, forward_kinematics};
@@ -181,6 +187,69 @@ fn pose_pipeline(c: &mut Criterion) {
     group.finish();
 }
 
+fn deform_four(c: &mut Criterion) {
+    let g = generator();
+    let (base, d) = (&g.base, &g.deformer);
+    let postures = [
+        Some(PostureType::Extended),
+        Some(PostureType::SShaped),
+        Some(PostureType::Flexed),
+        None,
+    ];
+    let prepared: [PreparedDeform; LANES] = std::array::from_fn(|k| {
+        let mut p = PreparedDeform::default();
+        let params = AgeParams {
+            posture: postures[k],
+            curvature: if postures[k].is_some() { 0.8 } else { 0.0 },
+            stride_reduction: 0.1 * k as f32 + 0.1,
+            ..AgeParams::default()
+        };
+        d.prepare(&params, &mut p);
+        p
+    });
+    let step = 1.0 / 60.0 / base.duration();
+    let mut group = c.benchmark_group("deform_four");
+    let mut phases = [0.0, 0.23, 0.51, 0.78];
+    let mut scalar: [ModelPose; LANES] = Default::default();
+    let mut ms = ModelScratch::default();
+    group.bench_function("scalar", |b| {
+        b.iter(|| {
+            for k in 0..LANES {
+                phases[k] = (phases[k] + step).fract();
+                d.deform_model(
+                    base,
+                    phases[k],
+                    &prepared[k],
+                    JointSet::NoFingers,
+                    &mut ms,
+                    &mut scalar[k],
+                );
+            }
+            black_box(&scalar);
+        });
+    });
+    let mut lanes: [ModelPose; LANES] = Default::default();
+    let mut ls = LaneScratch::default();
+    group.bench_function("lanes", |b| {
+        b.iter(|| {
+            for p in &mut phases {
+                *p = (*p + step).fract();
+            }
+            let [a, b2, c2, e] = &mut lanes;
+            d.deform_model_lanes(
+                base,
+                phases,
+                [&prepared[0], &prepared[1], &prepared[2], &prepared[3]],
+                JointSet::NoFingers,
+                &mut ls,
+                [a, b2, c2, e],
+            );
+            black_box(&lanes);
+        });
+    });
+    group.finish();
+}
+
 fn clip_load(c: &mut Criterion) {
     let path = agewalk::asset_path(agewalk::SHIPPED_CLIP);
     let text = std::fs::read_to_string(&path).unwrap();
@@ -199,5 +268,5 @@ fn clip_load(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, parse, fk, pose_pipeline, clip_load);
+criterion_group!(benches, parse, fk, pose_pipeline, deform_four, clip_load);
 criterion_main!(benches);

@@ -36,52 +36,52 @@ use crate::motion::roles::Side;
 #[derive(Clone, Debug)]
 pub struct Deformer {
     /// Unique per [`Deformer::new`] (clones share it): what a [`PreparedDeform`] was made by.
-    id: u64,
+    pub(super) id: u64,
     /// Neutral pose: the per-joint mean local rotation over the base cycle.
-    reference: Vec<Quat>,
+    pub(super) reference: Vec<Quat>,
     /// The joints that carried the walk's travel (usually the root): their in-place sway shrinks
     /// with the stride, about their mean, in the world's horizontal plane.
-    travel: Vec<TravelJoint>,
+    pub(super) travel: Vec<TravelJoint>,
     /// Flexion axis in model space (`up × forward`).
-    flexion_axis: Vec3,
+    pub(super) flexion_axis: Vec3,
     /// Walking direction in model space: the axis of the hips' roll for a wider step.
-    forward_axis: Vec3,
+    pub(super) forward_axis: Vec3,
     /// Hip-to-ankle length of each leg in the neutral pose (m).
-    leg_length: [f32; 2],
+    pub(super) leg_length: [f32; 2],
     /// The double-support and single-support periods of the cycle, for re-timing it.
-    periods: Option<crate::age::timing::SupportPeriods>,
+    pub(super) periods: Option<crate::age::timing::SupportPeriods>,
     /// Joints scaled by the stride reduction: pelvis/root rotation, hips, knees, ankles, toes.
-    leg_joints: Vec<usize>,
+    pub(super) leg_joints: Vec<usize>,
     /// Joints scaled by the arm reduction: clavicles, upper arms, forearms.
-    arm_joints: Vec<usize>,
+    pub(super) arm_joints: Vec<usize>,
     /// Lumbar and thoracic weight of each spine joint.
-    spine_weights: Vec<(f32, f32)>,
+    pub(super) spine_weights: Vec<(f32, f32)>,
     /// Parent per joint.
-    parents: Vec<Option<usize>>,
+    pub(super) parents: Vec<Option<usize>>,
     /// The bend groups: 0 none, 1 pelvis tilt (−τ), 2–3 the left and right hip (−τ, and the
     /// step width's roll), 4–5 the knees (+τ, the same roll), 6 arm, then one per spine
     /// joint and one per neck joint.
-    groups: usize,
+    pub(super) groups: usize,
     /// The joints whose pitch group differs from their parent's, as (group, parent's group):
     /// the only places the bend changes down the hierarchy.
-    edges: Vec<(u16, u16)>,
+    pub(super) edges: Vec<(u16, u16)>,
     /// The runtime path's per-joint table for every joint, in order.
-    steps_all: Vec<JointStep>,
+    pub(super) steps_all: Vec<JointStep>,
     /// The same without the joints below the hands.
-    steps_drawn: Vec<JointStep>,
+    pub(super) steps_drawn: Vec<JointStep>,
     /// Joints left out of `steps_drawn` with the hand they copy.
-    copied: Vec<(usize, usize)>,
+    pub(super) copied: Vec<(usize, usize)>,
 }
 
 /// A joint that carried the walk's travel ([`GaitCycle::travel_joints`]).
 #[derive(Clone, Copy, Debug)]
-struct TravelJoint {
-    joint: usize,
+pub(super) struct TravelJoint {
+    pub(super) joint: usize,
     /// Its mean local translation over the cycle.
-    mean: Vec3,
+    pub(super) mean: Vec3,
     /// Its parent's mean model rotation (identity for the root): the map of its translation
     /// into the model's axes.
-    parent: Quat,
+    pub(super) parent: Quat,
 }
 
 impl TravelJoint {
@@ -98,28 +98,28 @@ impl TravelJoint {
 /// One joint's constant data for [`Deformer::deform_model`], together so that one cache line
 /// serves the whole step.
 #[derive(Clone, Copy, Debug)]
-struct JointStep {
+pub(super) struct JointStep {
     /// The scaling reference (mean local rotation).
-    reference: Quat,
+    pub(super) reference: Quat,
     /// The constant local translation (the first frame's).
-    offset: Vec3A,
-    joint: u32,
+    pub(super) offset: Vec3A,
+    pub(super) joint: u32,
     /// `u32::MAX` for the root.
-    parent: u32,
+    pub(super) parent: u32,
     /// Index into [`PreparedDeform::delta`] + 1, 0 where the bend does not change here.
-    edge: u16,
+    pub(super) edge: u16,
     /// Index into [`Deformer::travel`] + 1, 0 for a joint that carried no travel.
-    travel: u8,
-    scaling: Scaling,
+    pub(super) travel: u8,
+    pub(super) scaling: Scaling,
     /// The local translation changes over the cycle (the root, position channels).
-    animated: bool,
+    pub(super) animated: bool,
 }
 
-const NO_PARENT: u32 = u32::MAX;
+pub(super) const NO_PARENT: u32 = u32::MAX;
 
 /// How the runtime path treats a joint's sampled rotation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Scaling {
+pub(super) enum Scaling {
     Keep,
     Leg,
     Arm,
@@ -133,21 +133,21 @@ const SPINE_GROUP: usize = 7;
 /// [`Deformer::prepare`] once per parameter change, not per frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PreparedDeform {
-    params: AgeParams,
-    keep_leg: f32,
-    keep_arm: f32,
+    pub(super) params: AgeParams,
+    pub(super) keep_leg: f32,
+    pub(super) keep_arm: f32,
     /// Per bend edge: the model-space turn a joint adds to its parent's bend.
-    delta: Vec<Quat>,
+    pub(super) delta: Vec<Quat>,
     /// Per bend group: its pitch and roll (rad); kept so a new preparation allocates nothing.
-    pitch: Vec<(f32, f32)>,
-    bent: bool,
+    pub(super) pitch: Vec<(f32, f32)>,
+    pub(super) bent: bool,
     /// The clock-to-cycle re-timing for the double support.
-    warp: crate::age::timing::PhaseWarp,
+    pub(super) warp: crate::age::timing::PhaseWarp,
     /// The [`Deformer::id`] it was prepared by (0: none).
-    deformer: u64,
+    pub(super) deformer: u64,
     /// Per-frame factors on the leg and arm swing, set by the walker (a shorter step when
     /// slowed, the legs and arms coming to rest when standing): 1 by default.
-    motion_scale: (f32, f32),
+    pub(super) motion_scale: (f32, f32),
 }
 
 impl Default for PreparedDeform {

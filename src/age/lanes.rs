@@ -1,0 +1,383 @@
+//! The runtime deformation of four agents at once: [`Deformer::deform_model_lanes`] computes
+//! the same joint of [`LANES`] agents in one set of SIMD registers (structure of arrays across
+//! agents: each `Vec4` holds one coordinate of four agents).
+//!
+//! It is the arithmetic of [`Deformer::deform_model`] written lane-wise: sample by normalised
+//! lerp, scale the leg and arm swing by the corrected lerp ([`super::fast_slerp`]), shrink the
+//! travel joints' sway, compose the posture bend, forward kinematics. The agents of one call
+//! share the skeleton (one [`Deformer`] and base cycle) and nothing else: each lane has its own
+//! phase and its own [`PreparedDeform`] (posture, curvature, stride, arms, width, warp, this
+//! frame's motion scale).
+//!
+//! Every operation is element-wise, and where the scalar path branches on a lane's value (a
+//! swing factor of exactly 1, a lerp too long for the Newton normalisation) the lanes compute
+//! both and select per lane: a lane's result depends on its own inputs alone, bit for bit,
+//! whatever its neighbours are and in whichever lane it sits. That is what makes a crowd's
+//! joints independent of its size, its order and the number of threads
+//! (`tests/lanes.rs`). `glam`'s `Vec4` is an SSE2 register on `x86_64` (a NEON one on AArch64,
+//! plain `f32`s elsewhere), so no `unsafe` and no extra dependency.
+
+use glam::{BVec4A, Mat4, Quat, Vec3, Vec4};
+
+use super::deform::{Deformer, JointSet, JointStep, NO_PARENT, PreparedDeform, Scaling};
+use crate::motion::cycle::GaitCycle;
+use crate::motion::pose::ModelPose;
+
+/// Agents per call of [`Deformer::deform_model_lanes`].
+pub const LANES: usize = 4;
+
+/// A quaternion per lane.
+#[derive(Clone, Copy, Debug)]
+struct QuatX4 {
+    x: Vec4,
+    y: Vec4,
+    z: Vec4,
+    w: Vec4,
+}
+
+/// A vector per lane.
+#[derive(Clone, Copy, Debug)]
+struct Vec3X4 {
+    x: Vec4,
+    y: Vec4,
+    z: Vec4,
+}
+
+impl QuatX4 {
+    const IDENTITY: QuatX4 = QuatX4 {
+        x: Vec4::ZERO,
+        y: Vec4::ZERO,
+        z: Vec4::ZERO,
+        w: Vec4::ONE,
+    };
+
+    /// Four quaternions into lanes (a 4×4 transpose).
+    #[inline(always)]
+    fn gather(q: [Quat; LANES]) -> QuatX4 {
+        let m = Mat4::from_cols(q[0].into(), q[1].into(), q[2].into(), q[3].into()).transpose();
+        QuatX4 {
+            x: m.x_axis,
+            y: m.y_axis,
+            z: m.z_axis,
+            w: m.w_axis,
+        }
+    }
+
+    /// The lanes back into four quaternions.
+    #[inline(always)]
+    fn scatter(&self) -> [Quat; LANES] {
+        let m = Mat4::from_cols(self.x, self.y, self.z, self.w).transpose();
+        [m.x_axis, m.y_axis, m.z_axis, m.w_axis].map(Quat::from_vec4)
+    }
+
+    #[inline(always)]
+    fn dot(&self, b: &QuatX4) -> Vec4 {
+        self.x * b.x + self.y * b.y + self.z * b.z + self.w * b.w
+    }
+
+    #[inline(always)]
+    fn scale(&self, k: Vec4) -> QuatX4 {
+        QuatX4 {
+            x: self.x * k,
+            y: self.y * k,
+            z: self.z * k,
+            w: self.w * k,
+        }
+    }
+
+    /// `self + (b − self)·t`, as `glam`'s `Vec4::lerp`.
+    #[inline(always)]
+    fn lerp(&self, b: &QuatX4, t: Vec4) -> QuatX4 {
+        QuatX4 {
+            x: self.x + (b.x - self.x) * t,
+            y: self.y + (b.y - self.y) * t,
+            z: self.z + (b.z - self.z) * t,
+            w: self.w + (b.w - self.w) * t,
+        }
+    }
+
+    #[inline(always)]
+    fn select(mask: BVec4A, a: &QuatX4, b: &QuatX4) -> QuatX4 {
+        QuatX4 {
+            x: Vec4::select(mask, a.x, b.x),
+            y: Vec4::select(mask, a.y, b.y),
+            z: Vec4::select(mask, a.z, b.z),
+            w: Vec4::select(mask, a.w, b.w),
+        }
+    }
+
+    /// The Hamilton product `self · b`.
+    #[inline(always)]
+    fn mul(&self, b: &QuatX4) -> QuatX4 {
+        let a = self;
+        QuatX4 {
+            x: a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+            y: a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+            z: a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+            w: a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+        }
+    }
+
+    /// `v` turned by the (unit) rotation: `v + w·t + q⃗ × t` with `t = 2 q⃗ × v`.
+    #[inline(always)]
+    fn rotate(&self, v: &Vec3X4) -> Vec3X4 {
+        let q = Vec3X4 {
+            x: self.x,
+            y: self.y,
+            z: self.z,
+        };
+        let t = q.cross(v).scale(Vec4::splat(2.0));
+        let c = q.cross(&t);
+        Vec3X4 {
+            x: v.x + self.w * t.x + c.x,
+            y: v.y + self.w * t.y + c.y,
+            z: v.z + self.w * t.z + c.z,
+        }
+    }
+}
+
+impl Vec3X4 {
+    /// The same vector in every lane.
+    #[inline(always)]
+    fn splat(v: Vec3) -> Vec3X4 {
+        Vec3X4 {
+            x: Vec4::splat(v.x),
+            y: Vec4::splat(v.y),
+            z: Vec4::splat(v.z),
+        }
+    }
+
+    #[inline(always)]
+    fn gather(v: [Vec3; LANES]) -> Vec3X4 {
+        Vec3X4 {
+            x: Vec4::new(v[0].x, v[1].x, v[2].x, v[3].x),
+            y: Vec4::new(v[0].y, v[1].y, v[2].y, v[3].y),
+            z: Vec4::new(v[0].z, v[1].z, v[2].z, v[3].z),
+        }
+    }
+
+    #[inline(always)]
+    fn scatter(&self) -> [Vec3; LANES] {
+        let m = Mat4::from_cols(self.x, self.y, self.z, Vec4::ZERO).transpose();
+        [m.x_axis, m.y_axis, m.z_axis, m.w_axis].map(|v| v.truncate())
+    }
+
+    #[inline(always)]
+    fn cross(&self, b: &Vec3X4) -> Vec3X4 {
+        Vec3X4 {
+            x: self.y * b.z - self.z * b.y,
+            y: self.z * b.x - self.x * b.z,
+            z: self.x * b.y - self.y * b.x,
+        }
+    }
+
+    #[inline(always)]
+    fn scale(&self, k: Vec4) -> Vec3X4 {
+        Vec3X4 {
+            x: self.x * k,
+            y: self.y * k,
+            z: self.z * k,
+        }
+    }
+
+    #[inline(always)]
+    fn add(&self, b: &Vec3X4) -> Vec3X4 {
+        Vec3X4 {
+            x: self.x + b.x,
+            y: self.y + b.y,
+            z: self.z + b.z,
+        }
+    }
+
+    #[inline(always)]
+    fn sub(&self, b: &Vec3X4) -> Vec3X4 {
+        Vec3X4 {
+            x: self.x - b.x,
+            y: self.y - b.y,
+            z: self.z - b.z,
+        }
+    }
+
+    #[inline(always)]
+    fn select(mask: BVec4A, a: &Vec3X4, b: &Vec3X4) -> Vec3X4 {
+        Vec3X4 {
+            x: Vec4::select(mask, a.x, b.x),
+            y: Vec4::select(mask, a.y, b.y),
+            z: Vec4::select(mask, a.z, b.z),
+        }
+    }
+}
+
+/// `v` normalised by `1/√n2`, `n2` its squared length: by `newton` (an approximation of
+/// `1/√n2` good where `in_range`), else exactly, chosen per lane; the exact root is computed
+/// only when some lane needs it.
+#[inline(always)]
+fn normalised(v: &QuatX4, n2: Vec4, in_range: BVec4A, newton: Vec4) -> QuatX4 {
+    if in_range.all() {
+        return v.scale(newton);
+    }
+    let exact = v.scale(n2.sqrt().recip());
+    QuatX4::select(in_range, &v.scale(newton), &exact)
+}
+
+/// [`super::deform`]'s `nlerp`, lane-wise: neighbouring frames, sign aligned, one Newton step.
+#[inline(always)]
+fn nlerp(a: &QuatX4, b: &QuatX4, t: Vec4) -> QuatX4 {
+    let sign = Vec4::select(a.dot(b).cmplt(Vec4::ZERO), Vec4::NEG_ONE, Vec4::ONE);
+    let v = a.lerp(&b.scale(sign), t);
+    let n2 = v.dot(&v);
+    let in_range = (n2 - Vec4::ONE).abs().cmplt(Vec4::splat(1e-3));
+    normalised(&v, n2, in_range, Vec4::splat(1.5) - Vec4::splat(0.5) * n2)
+}
+
+/// [`super::fast_slerp`], lane-wise: `a` is the same in every lane (a joint's reference).
+#[inline(always)]
+fn fast_slerp(a: &QuatX4, b: &QuatX4, t: Vec4) -> QuatX4 {
+    let ca = a.dot(b);
+    let d = ca.abs();
+    let s = Vec4::splat;
+    let ka = s(1.0904) + d * (s(-3.2452) + d * (s(3.55645) - d * s(1.43519)));
+    let kb = s(0.848013) + d * (s(-1.06021) + d * s(0.215638));
+    let h = t - s(0.5);
+    let k = ka * h * h + kb;
+    let ot = t + t * h * (t - s(1.0)) * k;
+    let sign = Vec4::select(ca.cmplt(Vec4::ZERO), Vec4::NEG_ONE, Vec4::ONE);
+    let v = a.lerp(&b.scale(sign), ot);
+    let u = s(1.0) - ot;
+    let n2 = u * u + ot * ot + s(2.0) * ot * u * d;
+    let in_range = n2.cmpge(s(0.45)) & n2.cmple(s(1.15));
+    let mut y = s(1.62) - s(0.62) * n2;
+    for _ in 0..3 {
+        y *= s(1.5) - s(0.5) * n2 * y * y;
+    }
+    normalised(&v, n2, in_range, y)
+}
+
+/// Reusable buffers of [`Deformer::deform_model_lanes`]: one per thread, not per agent.
+#[derive(Clone, Debug, Default)]
+pub struct LaneScratch {
+    rotations: Vec<QuatX4>,
+    positions: Vec<Vec3X4>,
+    /// Per bend edge, every lane's turn (identity for a lane with no bend).
+    delta: Vec<QuatX4>,
+}
+
+impl Deformer {
+    /// [`Deformer::deform_model`] for [`LANES`] agents of this deformer's skeleton at once:
+    /// lane `k` samples `base` at `phases[k]`, deforms by `prepared[k]` and writes its model
+    /// pose into `out[k]`. Each lane's pose is within a few micrometres of what
+    /// [`Deformer::deform_model`] gives for it, and depends on that lane's inputs alone (the
+    /// same in any lane, beside any other agents). To deform fewer agents, repeat one agent's
+    /// inputs in the spare lanes and give them spare output buffers.
+    /// Allocation-free once `out` and `scratch` have their sizes.
+    pub fn deform_model_lanes(
+        &self,
+        base: &GaitCycle,
+        phases: [f32; LANES],
+        prepared: [&PreparedDeform; LANES],
+        joint_set: JointSet,
+        scratch: &mut LaneScratch,
+        out: [&mut ModelPose; LANES],
+    ) {
+        let (steps, copied): (&[JointStep], &[(usize, usize)]) = match joint_set {
+            JointSet::All => (&self.steps_all, &[]),
+            JointSet::NoFingers => (&self.steps_drawn, &self.copied),
+        };
+        let nj = self.parents.len();
+        scratch.rotations.resize(nj, QuatX4::IDENTITY);
+        scratch.positions.resize(nj, Vec3X4::splat(Vec3::ZERO));
+        // Every lane's bend per edge.
+        scratch.delta.clear();
+        for e in 0..self.edges.len() {
+            let lane = |k: usize| {
+                let p = prepared[k];
+                match p.delta.get(e) {
+                    Some(&d) if p.bent => d,
+                    _ => Quat::IDENTITY,
+                }
+            };
+            scratch
+                .delta
+                .push(QuatX4::gather([lane(0), lane(1), lane(2), lane(3)]));
+        }
+        let pairs = phases.map(|p| base.frame_pair(p));
+        let w = Vec4::from_array(pairs.map(|(_, _, w)| w));
+        let r0 = pairs.map(|(f0, _, _)| base.rotations(f0));
+        let r1 = pairs.map(|(_, f1, _)| base.rotations(f1));
+        let t0 = pairs.map(|(f0, _, _)| base.translations(f0));
+        let t1 = pairs.map(|(_, f1, _)| base.translations(f1));
+        let keep_leg = Vec4::from_array(prepared.map(|p| p.keep_leg * p.motion_scale.0));
+        let keep_arm = Vec4::from_array(prepared.map(|p| p.keep_arm * p.motion_scale.1));
+        let leg_unscaled = keep_leg.cmpeq(Vec4::ONE);
+        let arm_unscaled = keep_arm.cmpeq(Vec4::ONE);
+        for s in steps {
+            let j = s.joint as usize;
+            let a = QuatX4::gather([r0[0][j], r0[1][j], r0[2][j], r0[3][j]]);
+            let b = QuatX4::gather([r1[0][j], r1[1][j], r1[2][j], r1[3][j]]);
+            let mut q = nlerp(&a, &b, w);
+            let scaled = match s.scaling {
+                Scaling::Leg => Some((keep_leg, leg_unscaled)),
+                Scaling::Arm => Some((keep_arm, arm_unscaled)),
+                Scaling::Keep => None,
+            };
+            if let Some((keep, unscaled)) = scaled
+                && !unscaled.all()
+            {
+                let reference = QuatX4::gather([s.reference; LANES]);
+                q = QuatX4::select(unscaled, &q, &fast_slerp(&reference, &q, keep));
+            }
+            let mut t = if s.animated {
+                let a = Vec3X4::gather([t0[0][j], t0[1][j], t0[2][j], t0[3][j]]);
+                let b = Vec3X4::gather([t1[0][j], t1[1][j], t1[2][j], t1[3][j]]);
+                a.add(&b.sub(&a).scale(w))
+            } else {
+                Vec3X4::splat(s.offset.into())
+            };
+            if s.travel != 0 && !leg_unscaled.all() {
+                // The sway about the mean, scaled in the model's horizontal plane.
+                let tj = &self.travel[usize::from(s.travel - 1)];
+                let parent = QuatX4::gather([tj.parent; LANES]);
+                let inverse = QuatX4::gather([tj.parent.inverse(); LANES]);
+                let mean = Vec3X4::splat(tj.mean);
+                let mut sway = parent.rotate(&t.sub(&mean));
+                sway.x *= keep_leg;
+                sway.z *= keep_leg;
+                let shrunk = mean.add(&inverse.rotate(&sway));
+                t = Vec3X4::select(leg_unscaled, &t, &shrunk);
+            }
+            let (mut rot, pos) = if s.parent == NO_PARENT {
+                (q, t)
+            } else {
+                let p = s.parent as usize;
+                let pr = scratch.rotations[p];
+                (pr.mul(&q), scratch.positions[p].add(&pr.rotate(&t)))
+            };
+            if s.edge != 0 {
+                rot = scratch.delta[usize::from(s.edge - 1)].mul(&rot);
+            }
+            scratch.rotations[j] = rot;
+            scratch.positions[j] = pos;
+        }
+        let [o0, o1, o2, o3] = out;
+        let mut out = [o0, o1, o2, o3];
+        for o in out.iter_mut() {
+            o.positions.resize(nj, Vec3::ZERO);
+            o.rotations.resize(nj, Quat::IDENTITY);
+        }
+        for s in steps {
+            let j = s.joint as usize;
+            let rots = scratch.rotations[j].scatter();
+            let poss = scratch.positions[j].scatter();
+            for (k, o) in out.iter_mut().enumerate() {
+                o.rotations[j] = rots[k];
+                o.positions[j] = poss[k];
+            }
+        }
+        for o in out.iter_mut() {
+            for &(j, h) in copied {
+                o.positions[j] = o.positions[h];
+                o.rotations[j] = o.rotations[h];
+            }
+        }
+    }
+}

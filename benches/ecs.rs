@@ -2,7 +2,9 @@
 //! headless, for a crowd of mixed ages, and the two ways of handing joints to a renderer.
 //!
 //! - `crowd_update/agewalk/N`: one `app.update()` with N agents (joints in each agent's
-//!   `WalkerPose` buffer);
+//!   `WalkerPose` buffer), the deformation four agents at a time in SIMD lanes;
+//! - `crowd_update/agewalk_scalar/N`: the same with each agent deformed alone
+//!   (`AgeWalkSettings::lanes` off), the baseline in the same run;
 //! - `joint_output/entities/N`: the same plus copying every joint into its own entity's
 //!   `GlobalTransform` (31 joint entities per agent), the alternative to the buffer.
 //!
@@ -41,7 +43,14 @@ fn copy_to_joint_entities(
 }
 
 fn crowd(clip: &BaseClip, n: usize, joint_entities: bool) -> App {
+    crowd_with(clip, n, joint_entities, true)
+}
+
+fn crowd_with(clip: &BaseClip, n: usize, joint_entities: bool, lanes: bool) -> App {
     let mut app = agewalk::ecs::headless_app(clip.clone(), 1.0 / 60.0);
+    app.world_mut()
+        .resource_mut::<agewalk::ecs::AgeWalkSettings>()
+        .lanes = lanes;
     let joints = clip.cycle().skeleton().len();
     let agents = agewalk::ecs::spawn_age_grid(app.world_mut(), n);
     for agent in agents {
@@ -72,9 +81,14 @@ fn benches(c: &mut Criterion) {
     let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).unwrap();
     let mut g = c.benchmark_group("crowd_update");
     g.sample_size(20).measurement_time(Duration::from_secs(4));
-    for n in [1000, 5000, 10000, 20000] {
+    for n in [1000, 10000, 20000, 50000] {
         let mut app = crowd(&clip, n, false);
         g.bench_with_input(BenchmarkId::new("agewalk", n), &n, |b, _| {
+            b.iter(|| app.update());
+        });
+        drop(app);
+        let mut app = crowd_with(&clip, n, false, false);
+        g.bench_with_input(BenchmarkId::new("agewalk_scalar", n), &n, |b, _| {
             b.iter(|| app.update());
         });
     }

@@ -250,3 +250,139 @@ fn a_lane_depends_on_its_own_inputs_alone() {
         }
     }
 }
+
+// ---- Through the ECS: the crowd's frame groups agents into lanes ----
+
+use agewalk::ecs::{AgeWalk, AgeWalkClip, AgeWalkSettings, BaseClip, WalkClip, Walker, WalkerPose};
+use bevy::prelude::*;
+
+/// A crowd of `n` agents of mixed ages (`spawn_age_grid`), after `before` other agents of the
+/// same clip (which shift every later agent's lane), with agents of the second shipped clip
+/// spawned between them (every other entity) when `interleave` is set; returns the bits of the
+/// `n` agents' joints after `frames` frames.
+fn crowd_bits(
+    (before, n): (usize, usize),
+    interleave: bool,
+    threads: usize,
+    lanes: bool,
+    frames: usize,
+) -> Vec<u32> {
+    let mut app = agewalk::ecs::headless_app_with_threads(
+        common::shipped().clone(),
+        1.0 / 60.0,
+        Some(threads),
+    );
+    app.world_mut().resource_mut::<AgeWalkSettings>().lanes = lanes;
+    let other = interleave.then(|| {
+        app.world_mut()
+            .resource_mut::<Assets<BaseClip>>()
+            .add(common::shipped_07().clone())
+    });
+    // Every agent names its clip, so that both kinds share one table and come to the frame in
+    // spawn order, mixed.
+    let shared = app.world().resource::<AgeWalkClip>().0.clone();
+    let early = agewalk::ecs::spawn_age_grid_range(app.world_mut(), 500..500 + before);
+    for e in early {
+        app.world_mut()
+            .entity_mut(e)
+            .insert(WalkClip(shared.clone()));
+    }
+    let mut agents = Vec::new();
+    for i in 0..n {
+        let e = agewalk::ecs::spawn_age_grid_range(app.world_mut(), i..i + 1)[0];
+        app.world_mut()
+            .entity_mut(e)
+            .insert(WalkClip(shared.clone()));
+        agents.push(e);
+        if let Some(h) = &other {
+            app.world_mut().spawn((
+                AgeWalk::default(),
+                WalkClip(h.clone()),
+                Walker::at_phase((i as f32 * 0.31).fract()),
+                Transform::from_xyz(i as f32, 0.0, -20.0),
+            ));
+        }
+    }
+    app.finish();
+    app.cleanup();
+    for _ in 0..frames {
+        app.update();
+    }
+    let world = app.world();
+    let mut bits = Vec::new();
+    for &e in &agents {
+        let pose = world.get::<WalkerPose>(e).unwrap();
+        assert!(world.get::<Walker>(e).unwrap().is_started());
+        for (p, r) in pose.world.positions.iter().zip(&pose.world.rotations) {
+            bits.extend(p.to_array().map(f32::to_bits));
+            bits.extend(r.to_array().map(f32::to_bits));
+        }
+    }
+    bits
+}
+
+/// An agent's joints are the same bits whatever the crowd around it: with 1 or 2 threads, with
+/// a crowd size that is not a multiple of the lane width, with one to three agents before it
+/// (each agent in another lane, beside other agents), and with agents of another clip spawned
+/// between (the frame sorts the agents by clip).
+#[test]
+fn a_crowds_joints_do_not_depend_on_threads_size_or_neighbours() {
+    let frames = 150;
+    let base = crowd_bits((0, 37), false, 2, true, frames);
+    assert!(base.len() > 37 * 100);
+    let first_difference = |a: &[u32], b: &[u32]| a.iter().zip(b).position(|(x, y)| x != y);
+    assert_eq!(
+        first_difference(&base, &crowd_bits((0, 37), false, 1, true, frames)),
+        None,
+        "1 and 2 threads differ"
+    );
+    let bigger = crowd_bits((0, 42), false, 2, true, frames);
+    assert_eq!(
+        first_difference(&base, &bigger[..base.len()]),
+        None,
+        "37 and 42 agents differ"
+    );
+    for before in 1..LANES {
+        let shifted = crowd_bits((before, 37), false, 2, true, frames);
+        assert_eq!(
+            first_difference(&base, &shifted),
+            None,
+            "{before} agents before them change them"
+        );
+    }
+    let mixed = crowd_bits((0, 37), true, 2, true, frames);
+    assert_eq!(mixed.len(), base.len());
+    assert_eq!(
+        first_difference(&base, &mixed),
+        None,
+        "agents of another clip between them change them"
+    );
+}
+
+/// The lanes and the scalar path walk the same crowd: after 4 s of walking every joint of every
+/// agent within 0.1 mm (the paths differ by under a micrometre a frame; the lock must not turn
+/// that into a different step).
+#[test]
+fn the_crowd_walks_the_same_with_and_without_lanes() {
+    let frames = 240;
+    let lanes = crowd_bits((0, 41), false, 2, true, frames);
+    let scalar = crowd_bits((0, 41), false, 2, false, frames);
+    assert_eq!(lanes.len(), scalar.len());
+    let value = |b: &[u32]| b.iter().map(|&x| f32::from_bits(x)).collect::<Vec<f32>>();
+    let (l, s) = (value(&lanes), value(&scalar));
+    // 7 values per joint: position (3), rotation (4).
+    let mut worst_p = 0.0f32;
+    let mut differ = 0;
+    for (a, b) in l.chunks(7).zip(s.chunks(7)) {
+        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        worst_p = worst_p.max(d);
+        differ += usize::from(a != b);
+    }
+    println!(
+        "lanes vs scalar crowd: worst joint {:.4} mm, {differ} joints not bit-equal",
+        worst_p * 1e3
+    );
+    assert!(worst_p < 1e-4, "{worst_p} m");
+    // And the two paths are really two: some joints differ in their last bits.
+    assert!(differ > 0);
+}

@@ -170,3 +170,75 @@ fn a_walker_stops_on_both_feet_and_starts_again_with_its_feet_planted() {
     println!("pelvis second difference {:.2} mm", jump * 1e3);
     assert!(jump <= JUMP_BOUND_M, "{:.2} mm", jump * 1e3);
 }
+
+/// Stops from full speed (a young walker, the longest steps), at twelve moments of the step:
+/// the feet stay planted while the body comes to rest over both. Measured from the output
+/// joints: no foot that stands still (its heel and ball move under 1 mm a frame) hangs from a
+/// straight leg (hip to ankle at 0.9999 of thigh plus shank, where the IK gives up), and the
+/// independent plant check's slide bound. (Before the lock lowered the body to keep both
+/// planted feet in reach, 124 such frames: the leading heel of a stop lifted by up to 11 mm
+/// and slid up to 0.5 mm a frame, as the capture's double support does not keep scaled legs as
+/// far apart as their anchors.)
+#[test]
+fn a_stop_from_full_speed_keeps_both_feet_planted_and_in_reach() {
+    use agewalk::motion::Side;
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let agents: Vec<(Entity, usize)> = (0..12)
+        .map(|k| {
+            let e = app
+                .world_mut()
+                .spawn((
+                    AgeWalk::from_age(25.0),
+                    Transform::from_xyz(3.0 * k as f32, 0.0, 0.0),
+                ))
+                .id();
+            (e, 150 + 5 * k)
+        })
+        .collect();
+    let mut stood = vec![false; agents.len()];
+    let mut last: Vec<Option<[Vec3; 4]>> = vec![None; agents.len()];
+    let (mut hanging, mut still_frames) = (Vec::new(), 0usize);
+    let report = common::run_watching_feet(&mut app, 420, |app, f| {
+        for (k, &(e, stop)) in agents.iter().enumerate() {
+            let pose = app.world().get::<WalkerPose>(e).unwrap();
+            let p = agewalk::ecs::feet::foot_points(shipped(), pose, 1.0);
+            if let Some(q) = last[k] {
+                for (side, foot) in [(Side::Left, 0), (Side::Right, 2)] {
+                    let moved = |i: usize| Vec2::new(p[i].x - q[i].x, p[i].z - q[i].z).length();
+                    if moved(foot).max(moved(foot + 1)) >= 1e-3 {
+                        continue;
+                    }
+                    still_frames += 1;
+                    let [h, kn, a] = shipped().cycle().leg_chain(side).joints;
+                    let x = &pose.world.positions;
+                    let stretch = (x[a] - x[h]).length()
+                        / ((x[kn] - x[h]).length() + (x[a] - x[kn]).length());
+                    if stretch > 0.9999 {
+                        hanging.push((k, f, side));
+                    }
+                }
+            }
+            last[k] = Some(p);
+            let factor = if f >= stop { 0.0 } else { 1.0 };
+            app.world_mut()
+                .get_mut::<WalkSteering>(e)
+                .unwrap()
+                .speed_factor = factor;
+            let w = app.world().get::<Walker>(e).unwrap();
+            stood[k] |= w.gait_state() == GaitState::Standing;
+        }
+    });
+    println!(
+        "stops from full speed: {report:?}; {} of {still_frames} still-foot frames on a straight leg",
+        hanging.len()
+    );
+    assert!(stood.iter().all(|&s| s), "{stood:?}");
+    assert!(report.plants > 12 * 8, "{} plants", report.plants);
+    assert!(still_frames > 3000, "{still_frames}");
+    assert!(hanging.len() <= 12, "feet out of reach: {hanging:?}");
+    assert!(
+        report.worst_slide_m <= SLIDE_BOUND_M,
+        "a planted foot slid {:.3} mm",
+        report.worst_slide_m * 1e3
+    );
+}

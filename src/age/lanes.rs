@@ -14,7 +14,7 @@
 //! both and select per lane: a lane's result depends on its own inputs alone, bit for bit,
 //! whatever its neighbours are and in whichever lane it sits. That is what makes a crowd's
 //! joints independent of its size, its order and the number of threads
-//! (`tests/lanes.rs`). `glam`'s `Vec4` is an SSE2 register on `x86_64` (a NEON one on AArch64,
+//! (`tests/lanes.rs`). `glam`'s `Vec4` is an SSE2 register on `x86_64` (a NEON one on `AArch64`,
 //! plain `f32`s elsewhere), so no `unsafe` and no extra dependency.
 
 use glam::{BVec4A, Mat4, Quat, Vec3, Vec4};

@@ -64,8 +64,17 @@ pub fn spawn_age_grid(
     world: &mut bevy::ecs::world::World,
     n: usize,
 ) -> Vec<bevy::ecs::entity::Entity> {
+    spawn_age_grid_range(world, 0..n)
+}
+
+/// The agents `range` of [`spawn_age_grid`]'s sequence (agent `i` is the same whatever else is
+/// spawned), for building a crowd piece by piece.
+pub fn spawn_age_grid_range(
+    world: &mut bevy::ecs::world::World,
+    range: std::ops::Range<usize>,
+) -> Vec<bevy::ecs::entity::Entity> {
     use bevy::prelude::*;
-    (0..n)
+    range
         .map(|i| {
             let walk = AgeWalk::from_age_spec(AgeSpec {
                 years: 20.0 + (i * 37 % 76) as f32,

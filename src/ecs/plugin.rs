@@ -97,6 +97,11 @@ pub struct AgeWalkSettings {
     /// renderer draws none, and they are about a fifth of a CMU skeleton's joints; skipped
     /// joints take their hand's position and rotation in [`WalkerPose::world`].
     pub fingers: bool,
+    /// Deform four agents at once, one per SIMD lane
+    /// ([`crate::age::Deformer::deform_model_lanes`]). On by default; off deforms each agent
+    /// alone ([`crate::age::Deformer::deform_model`]), the scalar path the lanes are tested
+    /// against (the same joints to within a micrometre, not bit for bit).
+    pub lanes: bool,
 }
 
 impl Default for AgeWalkSettings {
@@ -106,6 +111,7 @@ impl Default for AgeWalkSettings {
             blend_s: 1.0,
             max_step_s: 1.0 / 15.0,
             fingers: false,
+            lanes: true,
         }
     }
 }

@@ -16,7 +16,7 @@ use super::components::{
 };
 use super::plugin::{AgeWalkSettings, ClipLoadStatus, ClipRevisions, SharedClip};
 use crate::age::stature::{SCALE_RANGE, froude_tempo, stature_m};
-use crate::age::{AgeParams, JointSet, ModelScratch, PostureType};
+use crate::age::{AgeParams, JointSet, LANES, LaneScratch, ModelScratch, PostureType};
 use crate::locomotion::{FootLock, LockInput};
 use crate::motion::ModelPose;
 use crate::motion::cycle::GaitCycle;
@@ -441,12 +441,30 @@ pub fn heading_of(rotation: Quat) -> f32 {
     }
 }
 
-/// Per-thread buffers of [`animate`]: the frame's model pose and the deformation's scratch
-/// (one set per worker thread, not per agent).
+/// Per-thread buffers of [`animate`]: the model poses of one group of agents and the
+/// deformation's scratch (one set per worker thread, not per agent).
 #[derive(Default)]
 pub struct AnimateScratch {
-    model: ModelPose,
-    deform: ModelScratch,
+    models: [ModelPose; LANES],
+    lanes: LaneScratch,
+    scalar: ModelScratch,
+}
+
+/// One agent in [`animate`]'s frame: what it reads and writes, borrowed from the query.
+struct Animated<'a> {
+    clip: AssetId<BaseClip>,
+    mode: WalkMode,
+    w: &'a mut Walker,
+    p: &'a mut WalkerPose,
+    transform: Mut<'a, Transform>,
+}
+
+/// Agents per task of [`animate`]: a few tasks per thread, in whole lane groups.
+fn animate_batch(agents: usize, threads: usize) -> usize {
+    agents
+        .div_ceil(4 * threads.max(1))
+        .next_multiple_of(LANES)
+        .clamp(4 * LANES, 1024)
 }
 
 /// The first frame: the heading from the spawn rotation, the lock placed so that the pelvis is
@@ -633,6 +651,12 @@ fn write_transform(
 /// ([`WalkerPose::world`]), then the agent's [`Transform`] (the ground point under the pelvis,
 /// turned to the heading) and its measured speed. The pivot foot stays where it was planted and
 /// the body goes where the feet put it. See the [`Transform` contract](super::components).
+///
+/// The agents of one clip go through the deformation [`LANES`] at a time
+/// ([`crate::age::Deformer::deform_model_lanes`], one agent per SIMD lane); the lock and
+/// everything after it run per agent. A lane's result depends on its agent alone, so how the
+/// agents fall into groups and tasks (the crowd's size and order, the number of threads)
+/// changes no bit of any agent's joints.
 pub fn animate(
     clips: Res<Assets<BaseClip>>,
     settings: Res<AgeWalkSettings>,
@@ -644,51 +668,119 @@ pub fn animate(
     } else {
         JointSet::NoFingers
     };
-    agents
-        .par_iter_mut()
-        .for_each(|(mode, mut w, mut p, mut transform)| {
-            if w.resolved.is_none() {
-                return;
-            }
-            let Some(base) = bound_clip(&clips, &w) else {
-                return;
-            };
-            let cycle = base.cycle();
-            let deformer = &base.generator.deformer;
-            let w = &mut *w;
-            let p = &mut *p;
-            if w.prepared_for != Some(w.current) || !w.prepared.is_for(deformer) {
-                deformer.prepare(&w.current, &mut w.prepared);
-                w.prepared_for = Some(w.current);
-            }
-            follow_teleport(w, p, &transform);
-            follow_scale(w, p, cycle.joints().pelvis);
-            scratch.scope(|s| {
-                let model = &mut s.model;
-                let at = deformer.base_phase(&w.prepared, w.phase);
-                w.cycle_phase = at;
-                // A slower wanted speed shortens the steps (the stride scales with the square
-                // root of the speed factor), taken up while a foot swings; standing brings the
-                // arms to rest.
-                let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
-                let stride = w.gait_factor.sqrt() * (1.0 - smooth(w.stand_blend));
-                follow_stride(w, cycle, at, stride);
-                w.prepared.set_motion_scale(w.leg_scale, stride);
-                deformer.deform_model(cycle, at, &w.prepared, joint_set, &mut s.deform, model);
-                if w.lock.is_none() {
-                    place_at_spawn(w, p, cycle, model, &transform);
-                }
-                w.started = true;
-                move_feet(w, p, *mode, settings.lock, base, model);
-                let offset = w.lock.as_ref().map_or(Vec3::ZERO, FootLock::offset);
-                let space = (w.space_offset, w.scale);
-                write_world_joints(w.heading, offset, space, model, &mut p.world);
-                for (_, anchor) in p.planted.iter_mut().flatten() {
-                    *anchor = space.0 + space.1 * *anchor;
+    let mut animated: Vec<Animated> = agents
+        .iter_mut()
+        .filter_map(|(mode, w, p, transform)| {
+            let clip = w.clip.filter(|_| w.resolved.is_some())?.id;
+            clips.get(clip)?;
+            Some(Animated {
+                clip,
+                mode: *mode,
+                w: w.into_inner(),
+                p: p.into_inner(),
+                transform,
+            })
+        })
+        .collect();
+    // Lanes share a skeleton: the agents grouped by clip (usually one, or already in order).
+    if !animated.is_sorted_by_key(|a| a.clip) {
+        animated.sort_by_key(|a| a.clip);
+    }
+    let pool = bevy::tasks::ComputeTaskPool::get();
+    let batch = animate_batch(animated.len(), pool.thread_num());
+    let (clips, settings, scratch) = (&*clips, &*settings, &*scratch);
+    pool.scope(|tasks| {
+        for chunk in animated.chunks_mut(batch) {
+            tasks.spawn(async move {
+                let mut rest = chunk;
+                while let Some(first) = rest.first() {
+                    let clip = first.clip;
+                    let n = rest
+                        .iter()
+                        .take(LANES)
+                        .take_while(|a| a.clip == clip)
+                        .count();
+                    let (group, tail) = rest.split_at_mut(n);
+                    rest = tail;
+                    if let Some(base) = clips.get(clip) {
+                        scratch.scope(|s| animate_group(group, base, settings, joint_set, s));
+                    }
                 }
             });
-            write_transform(w, p, cycle.joints().pelvis, &mut transform);
-        });
+        }
+    });
+}
+
+/// [`animate`] for up to [`LANES`] agents of one clip: each agent's steps before the
+/// deformation, the deformation of all of them at once, then each agent's lock and output.
+fn animate_group(
+    group: &mut [Animated],
+    base: &BaseClip,
+    settings: &AgeWalkSettings,
+    joint_set: JointSet,
+    s: &mut AnimateScratch,
+) {
+    let cycle = base.cycle();
+    let deformer = &base.generator.deformer;
+    let pelvis = cycle.joints().pelvis;
+    for a in group.iter_mut() {
+        let (w, p) = (&mut *a.w, &mut *a.p);
+        if w.prepared_for != Some(w.current) || !w.prepared.is_for(deformer) {
+            deformer.prepare(&w.current, &mut w.prepared);
+            w.prepared_for = Some(w.current);
+        }
+        follow_teleport(w, p, &a.transform);
+        follow_scale(w, p, pelvis);
+        let at = deformer.base_phase(&w.prepared, w.phase);
+        w.cycle_phase = at;
+        // A slower wanted speed shortens the steps (the stride scales with the square root of
+        // the speed factor), taken up while a foot swings; standing brings the arms to rest.
+        let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
+        let stride = w.gait_factor.sqrt() * (1.0 - smooth(w.stand_blend));
+        follow_stride(w, cycle, at, stride);
+        w.prepared.set_motion_scale(w.leg_scale, stride);
+    }
+    // The spare lanes repeat the last agent; their poses are not used.
+    let last = group.len() - 1;
+    let lane = |k: usize| &*group[k.min(last)].w;
+    if settings.lanes {
+        let [m0, m1, m2, m3] = &mut s.models;
+        deformer.deform_model_lanes(
+            cycle,
+            std::array::from_fn(|k| lane(k).cycle_phase),
+            std::array::from_fn(|k| &lane(k).prepared),
+            joint_set,
+            &mut s.lanes,
+            [m0, m1, m2, m3],
+        );
+    } else {
+        for (a, model) in group.iter().zip(&mut s.models) {
+            let w = &*a.w;
+            deformer.deform_model(
+                cycle,
+                w.cycle_phase,
+                &w.prepared,
+                joint_set,
+                &mut s.scalar,
+                model,
+            );
+        }
+    }
+    for (a, model) in group.iter_mut().zip(&mut s.models) {
+        let (w, p) = (&mut *a.w, &mut *a.p);
+        if w.lock.is_none() {
+            place_at_spawn(w, p, cycle, model, &a.transform);
+        }
+        w.started = true;
+        move_feet(w, p, a.mode, settings.lock, base, model);
+        let offset = w.lock.as_ref().map_or(Vec3::ZERO, FootLock::offset);
+        let space = (w.space_offset, w.scale);
+        write_world_joints(w.heading, offset, space, model, &mut p.world);
+        for (_, anchor) in p.planted.iter_mut().flatten() {
+            *anchor = space.0 + space.1 * *anchor;
+        }
+        write_transform(w, p, pelvis, &mut a.transform);
+    }
 }
 
 /// Posture types in the order a crowd's mix lists them (for UIs and tests).

@@ -387,6 +387,46 @@ impl FootLock {
         self.release_all();
     }
 
+    /// How far the body must come down (m, 0 or more) for the other planted foot, the one that
+    /// is not the pivot, to reach its hold with a leg not quite straight. In double support the
+    /// scaled leg angles do not keep the feet as far apart as the capture did; where the
+    /// trailing foot is the pivot and the leading one was planted further out (a stop, a step
+    /// shortened on landing), the leading leg could not reach its anchor and its heel lifted
+    /// off and slid (up to 11 mm up, 0.5 mm along, in a stop from full speed). Lowering the
+    /// body bends the pivot's knee instead, which its IK does.
+    fn lowering_to_reach(&self, input: &LockInput, model: &ModelPose, pivot: Side) -> f32 {
+        let base = input.base;
+        let mut lower = 0.0f32;
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            let Some(s) = input.support[i].filter(|_| side != pivot) else {
+                continue;
+            };
+            // The hold as the lock's loop below will set it (a heel-to-toe switch keeps the
+            // hold's displacement).
+            let support = self.to_world(base.support_point(model, side, s));
+            let anchor = match self.held[i] {
+                Some((held_s, a)) if held_s == s => a,
+                Some(_) => support + self.release[i].start,
+                None => continue,
+            };
+            let [hip, knee, ankle] = base.leg_chain(side).joints;
+            let reach = ((model.positions[knee] - model.positions[hip]).length()
+                + (model.positions[ankle] - model.positions[knee]).length())
+                * 0.999;
+            // Where the ankle must go for the support point to be on its anchor.
+            let ground = input.support_height(side, s) + input.height_bias;
+            let held = Vec3::new(anchor.x, ground, anchor.z);
+            let target = self.to_world(model.positions[ankle]) + (held - support);
+            let from = self.to_world(model.positions[hip]) - target;
+            let across = from.x * from.x + from.z * from.z;
+            if from.length_squared() <= reach * reach || across >= reach * reach || from.y <= 0.0 {
+                continue;
+            }
+            lower = lower.max(from.y - (reach * reach - across).sqrt());
+        }
+        if lower.is_finite() { lower } else { 0.0 }
+    }
+
     /// Locks one frame. `model` is the deformed pose in place (model space, the forward
     /// kinematics of the frame's pose); on return it carries the IK holds.
     /// World = `heading · model + offset`.
@@ -479,6 +519,9 @@ impl FootLock {
                     self.offset.y = dy;
                 }
             }
+        }
+        if let Some(pv) = pivot {
+            self.offset.y -= self.lowering_to_reach(input, model, pv.side);
         }
         self.fresh = false;
         if self.offset.is_nan() {

@@ -7,7 +7,8 @@
 //! ```
 //!
 //! It prints the wall time per measured frame (for a quick look; the benchmarks are the figures).
-//! `AGEWALK_THREADS=n` sets the compute pool's worker threads.
+//! `AGEWALK_THREADS=n` sets the compute pool's worker threads; `AGEWALK_LANES=0` deforms each
+//! agent alone instead of four at a time (`AgeWalkSettings::lanes`).
 
 use agewalk::ecs::BaseClip;
 
@@ -21,6 +22,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .ok()
         .and_then(|t| t.parse().ok());
     let mut app = agewalk::ecs::headless_app_with_threads(clip, 1.0 / 60.0, threads);
+    if std::env::var("AGEWALK_LANES").is_ok_and(|v| v == "0") {
+        app.world_mut()
+            .resource_mut::<agewalk::ecs::AgeWalkSettings>()
+            .lanes = false;
+    }
     agewalk::ecs::spawn_age_grid(app.world_mut(), agents);
     app.finish();
     app.cleanup();

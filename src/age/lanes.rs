@@ -260,6 +260,10 @@ pub struct LaneScratch {
     positions: Vec<Vec3X4>,
     /// Per bend edge, every lane's turn (identity for a lane with no bend).
     delta: Vec<QuatX4>,
+    /// Per joint step, its constants in every lane (the scaling reference, the constant
+    /// offset), for the deformer and joint set named.
+    constants: Vec<(QuatX4, Vec3X4)>,
+    constants_for: Option<(u64, JointSet)>,
 }
 
 impl Deformer {
@@ -284,6 +288,18 @@ impl Deformer {
             JointSet::NoFingers => (&self.steps_drawn, &self.copied),
         };
         let nj = self.parents.len();
+        if scratch.constants_for != Some((self.id, joint_set)) {
+            scratch.constants = steps
+                .iter()
+                .map(|s| {
+                    (
+                        QuatX4::gather([s.reference; LANES]),
+                        Vec3X4::splat(s.offset.into()),
+                    )
+                })
+                .collect();
+            scratch.constants_for = Some((self.id, joint_set));
+        }
         scratch.rotations.resize(nj, QuatX4::IDENTITY);
         scratch.positions.resize(nj, Vec3X4::splat(Vec3::ZERO));
         // Every lane's bend per edge.
@@ -310,7 +326,7 @@ impl Deformer {
         let keep_arm = Vec4::from_array(prepared.map(|p| p.keep_arm * p.motion_scale.1));
         let leg_unscaled = keep_leg.cmpeq(Vec4::ONE);
         let arm_unscaled = keep_arm.cmpeq(Vec4::ONE);
-        for s in steps {
+        for (s, (reference, offset)) in steps.iter().zip(&scratch.constants) {
             let j = s.joint as usize;
             let a = QuatX4::gather([r0[0][j], r0[1][j], r0[2][j], r0[3][j]]);
             let b = QuatX4::gather([r1[0][j], r1[1][j], r1[2][j], r1[3][j]]);
@@ -323,15 +339,14 @@ impl Deformer {
             if let Some((keep, unscaled)) = scaled
                 && !unscaled.all()
             {
-                let reference = QuatX4::gather([s.reference; LANES]);
-                q = QuatX4::select(unscaled, &q, &fast_slerp(&reference, &q, keep));
+                q = QuatX4::select(unscaled, &q, &fast_slerp(reference, &q, keep));
             }
             let mut t = if s.animated {
                 let a = Vec3X4::gather([t0[0][j], t0[1][j], t0[2][j], t0[3][j]]);
                 let b = Vec3X4::gather([t1[0][j], t1[1][j], t1[2][j], t1[3][j]]);
                 a.add(&b.sub(&a).scale(w))
             } else {
-                Vec3X4::splat(s.offset.into())
+                *offset
             };
             if s.travel != 0 && !leg_unscaled.all() {
                 // The sway about the mean, scaled in the model's horizontal plane.

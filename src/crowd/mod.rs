@@ -336,10 +336,9 @@ pub fn populate(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Steering {
     /// The former rule ([`separation`]): headings only (separation and look-ahead) and a
-    /// cadence cut when someone is close ahead; no walls, never stops. The plaza's default
-    /// while the speed model's coupling to the walk is finished (see `docs/CROWD.md`: with it,
-    /// stops and starts in dense crowds still let a planted foot slide up to about 2.8 mm in a
-    /// frame, over the 0.5 mm bound).
+    /// cadence cut when someone is close ahead; no walls, never stops. The plaza's default:
+    /// the speed model keeps the plaza's feet too, but lets agents closer (see
+    /// `docs/CROWD.md`, "Steering modes").
     #[default]
     Separation,
     /// The collision-free speed model ([`avoidance`]) with walls: a heading and a wanted

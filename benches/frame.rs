@@ -2,13 +2,21 @@
 //! render-world CPU work (extract, prepare, queue) — for a crowd drawn two ways:
 //!
 //! - `frame/agewalk/N`: the skinned bodies (one entity per agent, GPU skinning from one buffer);
-//! - `frame/boxes/N`: the old box mannequins (about 25 entities per agent).
+//! - `frame/boxes/N`: the old box mannequins (about 25 entities per agent);
+//! - `frame/bevy_skinned/N`: Bevy's own path for the same bodies: the base cycle as an
+//!   `AnimationClip` played by an `AnimationPlayer` on each agent's 31 joint entities, the
+//!   body's finest level of detail (the same humanoid mesh, Bevy's joint attributes) as a
+//!   `SkinnedMesh` of those joints, one shared `StandardMaterial`; plain playback (no ageing, no
+//!   lock, no steering), so it does less simulation than `frame/agewalk`;
+//! - `frame/agewalk_walk_only/N`: our walkers on a grid without the crowd's steering, with our
+//!   bodies: the like-for-like of `bevy_skinned` (ageing and the lock on top);
+//! - `frame/walk_no_draw/N`: the same walkers, nothing drawn (the simulation, the schedule and
+//!   an empty render world): subtracted from `agewalk_walk_only`, what drawing costs.
 //!
 //! No window: the camera renders into a 64 × 64 image and looks away from the crowd, so under
 //! Mesa's software Vulkan the rasteriser has nearly nothing to do while extraction, uploads and
 //! culling still happen. The light casts no shadows (shadow maps would be rasterised). Needs the `demo` feature and a Vulkan adapter (lavapipe is fine):
-//! `cargo bench --features demo --bench frame`. Bevy's own skinned path (`frame/bevy_skinned`)
-//! is not here yet.
+//! `cargo bench --features demo --bench frame`.
 
 #![allow(
     missing_docs,
@@ -20,23 +28,39 @@ use std::time::Duration;
 use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkPlugin, BaseClip};
 use agewalk::render::{BodyPlugin, BoxMannequinPlugin, OffscreenPlugin};
+use bevy::asset::RenderAssetUsages;
+use bevy::mesh::skinning::{SkinnedMesh, SkinnedMeshInverseBindposes};
+use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
 use bevy::prelude::*;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
-fn app(agents: usize, boxes: bool) -> App {
-    let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).unwrap();
+#[path = "common/bevy_rig.rs"]
+mod bevy_rig;
+use bevy_rig::BevyWalk;
+
+/// How a frame's crowd is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Drawn {
+    /// The crowd demo (steering) with our bodies.
+    Bodies,
+    /// The same with the box mannequins.
+    Boxes,
+    /// Bevy's animation and skinning.
+    BevySkinned,
+    /// Walkers on a grid (no steering) with our bodies: like for like with `BevySkinned`.
+    WalkOnly,
+    /// The same walkers, nothing drawn: the simulation and an empty render world.
+    WalkNoDraw,
+}
+
+/// The offscreen app with its camera (looking away from the crowd) and light, at 60 Hz.
+fn offscreen_app() -> App {
     let mut app = App::new();
     app.add_plugins(agewalk::render::offscreen_plugins())
         .add_plugins(OffscreenPlugin {
             width: 64,
             height: 64,
             frames: u32::MAX,
-        })
-        .add_plugins((AgeWalkPlugin::default(), CrowdPlugin))
-        .insert_resource(CrowdConfig {
-            agents,
-            half_size: (agents as f32).sqrt() * 0.9,
-            ..default()
         })
         .insert_resource(bevy::time::TimeUpdateStrategy::ManualDuration(
             Duration::from_secs_f64(1.0 / 60.0),
@@ -54,12 +78,40 @@ fn app(agents: usize, boxes: bool) -> App {
                 Transform::from_xyz(0.0, 3.0, 0.0).looking_at(Vec3::new(0.0, 10.0, 0.1), Vec3::Z),
             ));
         });
-    if boxes {
+    app
+}
+
+fn app(agents: usize, drawn: Drawn) -> App {
+    let clip = BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).unwrap();
+    if drawn == Drawn::BevySkinned {
+        return bevy_skinned_app(&clip, agents);
+    }
+    let mut app = offscreen_app();
+    if matches!(drawn, Drawn::WalkOnly | Drawn::WalkNoDraw) {
+        app.add_plugins(AgeWalkPlugin::default());
+        if drawn == Drawn::WalkOnly {
+            app.add_plugins(BodyPlugin);
+        }
+        agewalk::ecs::share_clip(&mut app, clip);
+        agewalk::ecs::spawn_age_grid(app.world_mut(), agents);
+        return warm(app);
+    }
+    app.add_plugins((AgeWalkPlugin::default(), CrowdPlugin))
+        .insert_resource(CrowdConfig {
+            agents,
+            half_size: (agents as f32).sqrt() * 0.9,
+            ..default()
+        });
+    if drawn == Drawn::Boxes {
         app.add_plugins(BoxMannequinPlugin);
     } else {
         app.add_plugins(BodyPlugin);
     }
     agewalk::ecs::share_clip(&mut app, clip);
+    warm(app)
+}
+
+fn warm(mut app: App) -> App {
     app.finish();
     app.cleanup();
     for _ in 0..30 {
@@ -68,15 +120,90 @@ fn app(agents: usize, boxes: bool) -> App {
     app
 }
 
+/// Bevy's skinned path: per agent an animated rig of joint entities and a `SkinnedMesh` of the
+/// body, bound in the same neutral pose as ours.
+fn bevy_skinned_app(clip: &BaseClip, agents: usize) -> App {
+    let mut app = offscreen_app();
+    let g = &clip.generator;
+    let pose = agewalk::body::neutral_pose(g.base.skeleton(), g.deformer.reference());
+    let [body, _, _] = agewalk::body::build_lods(&agewalk::body::bind_input(&g.base, &pose));
+    let mesh = Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::RENDER_WORLD,
+    )
+    .with_inserted_attribute(
+        Mesh::ATTRIBUTE_POSITION,
+        body.positions
+            .iter()
+            .map(|p| p.to_array())
+            .collect::<Vec<_>>(),
+    )
+    .with_inserted_attribute(
+        Mesh::ATTRIBUTE_NORMAL,
+        body.normals
+            .iter()
+            .map(|n| n.to_array())
+            .collect::<Vec<_>>(),
+    )
+    .with_inserted_attribute(
+        Mesh::ATTRIBUTE_JOINT_INDEX,
+        VertexAttributeValues::Uint16x4(body.weights.iter().map(|w| w.joints).collect()),
+    )
+    .with_inserted_attribute(
+        Mesh::ATTRIBUTE_JOINT_WEIGHT,
+        body.weights.iter().map(|w| w.weights).collect::<Vec<_>>(),
+    )
+    .with_inserted_indices(Indices::U32(body.indices.clone()));
+    // A joint's inverse bind pose: the inverse of its model transform in the bind pose.
+    let inverse_bindposes: Vec<Mat4> = pose
+        .positions
+        .iter()
+        .zip(&pose.rotations)
+        .map(|(&t, &r)| Mat4::from_rotation_translation(r, t).inverse())
+        .collect();
+    let world = app.world_mut();
+    let mesh = world.resource_mut::<Assets<Mesh>>().add(mesh);
+    let material = world
+        .resource_mut::<Assets<StandardMaterial>>()
+        .add(StandardMaterial::from_color(Color::srgb(0.6, 0.5, 0.45)));
+    let inverse_bindposes = world
+        .resource_mut::<Assets<SkinnedMeshInverseBindposes>>()
+        .add(SkinnedMeshInverseBindposes::from(inverse_bindposes));
+    let walk = BevyWalk::new(world, clip);
+    let side = (agents as f32).sqrt().ceil() as usize;
+    for i in 0..agents {
+        let pos = Vec3::new((i % side) as f32 * 1.8, 0.0, (i / side) as f32 * 1.8);
+        let joints = walk.spawn(world, clip, i, pos);
+        world.spawn((
+            Mesh3d(mesh.clone()),
+            MeshMaterial3d(material.clone()),
+            SkinnedMesh {
+                inverse_bindposes: inverse_bindposes.clone(),
+                joints,
+            },
+            Transform::from_translation(pos),
+        ));
+    }
+    let mut app = warm(app);
+    BevyWalk::check_players_play(&mut app, clip, agents);
+    app
+}
+
 fn frame(c: &mut Criterion) {
     let mut group = c.benchmark_group("frame");
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(8));
     for n in [1000usize, 10_000] {
-        for (name, boxes) in [("agewalk", false), ("boxes", true)] {
-            let mut app = app(n, boxes);
+        for (name, drawn) in [
+            ("agewalk", Drawn::Bodies),
+            ("boxes", Drawn::Boxes),
+            ("bevy_skinned", Drawn::BevySkinned),
+            ("agewalk_walk_only", Drawn::WalkOnly),
+            ("walk_no_draw", Drawn::WalkNoDraw),
+        ] {
+            let mut app = app(n, drawn);
             group.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
-                b.iter(|| app.update())
+                b.iter(|| app.update());
             });
         }
     }

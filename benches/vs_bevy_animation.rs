@@ -21,9 +21,12 @@
 use std::time::Duration;
 
 use agewalk::ecs::{AgeWalkSettings, BaseClip};
-use bevy::animation::{AnimatedBy, AnimationTargetId, animated_field};
 use bevy::prelude::*;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+
+#[path = "common/bevy_rig.rs"]
+mod bevy_rig;
+use bevy_rig::BevyWalk;
 
 const STEP: f64 = 1.0 / 60.0;
 
@@ -35,8 +38,6 @@ fn agewalk_app(clip: &BaseClip, n: usize, fingers: bool) -> App {
 }
 
 fn bevy_app(clip: &BaseClip, n: usize) -> App {
-    let cycle = clip.cycle();
-    let skel = cycle.skeleton();
     let mut app = App::new();
     app.add_plugins((
         // The same task pools as agewalk's headless app: every core computes.
@@ -48,100 +49,14 @@ fn bevy_app(clip: &BaseClip, n: usize) -> App {
     .insert_resource(bevy::time::TimeUpdateStrategy::ManualDuration(
         Duration::from_secs_f64(STEP),
     ));
-    // Target ids hash each joint's root-to-joint path of names.
-    let paths: Vec<Vec<Name>> = (0..skel.len())
-        .map(|j| {
-            let mut path = vec![Name::new(skel.joint(j).name.clone())];
-            let mut p = skel.parent(j);
-            while let Some(q) = p {
-                path.push(Name::new(skel.joint(q).name.clone()));
-                p = skel.parent(q);
-            }
-            path.reverse();
-            path
-        })
-        .collect();
-    let ids: Vec<AnimationTargetId> = paths
-        .iter()
-        .map(|p| AnimationTargetId::from_names(p.iter()))
-        .collect();
-    let frames = cycle.frame_count();
-    let duration = cycle.duration();
-    let domain = Interval::new(0.0, duration).unwrap();
-    let mut anim = AnimationClip::default();
-    // The loop closes on frame 0.
-    let root_t: Vec<Vec3> = (0..=frames)
-        .map(|f| cycle.translations(f % frames)[0])
-        .collect();
-    anim.add_curve_to_target(
-        ids[0],
-        AnimatableCurve::new(
-            animated_field!(Transform::translation),
-            SampleAutoCurve::new(domain, root_t).unwrap(),
-        ),
-    );
-    for (j, id) in ids.iter().enumerate() {
-        let rot: Vec<Quat> = (0..=frames)
-            .map(|f| cycle.rotations(f % frames)[j])
-            .collect();
-        anim.add_curve_to_target(
-            *id,
-            AnimatableCurve::new(
-                animated_field!(Transform::rotation),
-                SampleAutoCurve::new(domain, rot).unwrap(),
-            ),
-        );
-    }
     let world = app.world_mut();
-    let anim = world.resource_mut::<Assets<AnimationClip>>().add(anim);
-    let (graph, node) = AnimationGraph::from_clip(anim);
-    let graph = world.resource_mut::<Assets<AnimationGraph>>().add(graph);
+    let walk = BevyWalk::new(world, clip);
     for i in 0..n {
-        let mut player = AnimationPlayer::default();
-        player
-            .play(node)
-            .repeat()
-            .seek_to((i as f32 * 0.618).fract() * duration);
         let pos = Vec3::new((i % 100) as f32 * 2.0, 0.0, (i / 100) as f32 * 2.0);
-        let root = world
-            .spawn((
-                player,
-                AnimationGraphHandle(graph.clone()),
-                Transform::from_translation(pos),
-            ))
-            .id();
-        let mut entities: Vec<Entity> = Vec::with_capacity(skel.len());
-        for (j, id) in ids.iter().enumerate() {
-            let parent = skel.parent(j).map_or(root, |p| entities[p]);
-            let e = world
-                .spawn((
-                    Transform::from_translation(skel.joint(j).offset),
-                    *id,
-                    AnimatedBy(root),
-                    ChildOf(parent),
-                    paths[j].last().unwrap().clone(),
-                ))
-                .id();
-            entities.push(e);
-        }
+        walk.spawn(world, clip, i, pos);
     }
     let mut app = warm(app);
-    // The players really play: a knee's rotation moves from one update to the next.
-    let knee = cycle.joints().left.knee;
-    let name = Name::new(skel.joint(knee).name.clone());
-    let mut q = app.world_mut().query::<(&Name, &Transform)>();
-    let mut rot = |app: &mut App| -> Vec<Quat> {
-        q.iter(app.world())
-            .filter(|(nm, _)| **nm == name)
-            .map(|(_, t)| t.rotation)
-            .collect()
-    };
-    let before = rot(&mut app);
-    app.update();
-    let after = rot(&mut app);
-    assert_eq!(before.len(), n);
-    let moved = before.iter().zip(&after).filter(|(a, b)| a != b).count();
-    assert!(moved == n, "only {moved} of {n} players animate their knee");
+    BevyWalk::check_players_play(&mut app, clip, n);
     app
 }
 

@@ -4,14 +4,19 @@
 //! trunk bend, knee flexion and stride read at a glance, as in the figures of the source paper.
 //!
 //! ```sh
-//! cargo run --release --example side_by_side -- [--screenshot OUT.png --frames K]
+//! cargo run --release --example side_by_side -- [--screenshot OUT.png --frames K] [--offscreen]
 //! ```
+//!
+//! `--offscreen` renders without a window (a machine with a GPU and no display, or software
+//! Vulkan): into an image that `--screenshot` saves, else it times `--frames` frames. The labels
+//! are drawn by egui, which needs a window: offscreen the figures stand unlabelled, in the order
+//! above, left to right.
 
 use std::path::PathBuf;
 
 use agewalk::age::{AgeParams, PostureType};
 use agewalk::ecs::{AgeWalk, AgeWalkPlugin, BaseClip, WalkMode};
-use agewalk::render::{BodyPlugin, ScreenshotAndExit, ScreenshotPlugin};
+use agewalk::render::{BodyPlugin, OffscreenPlugin, ScreenshotAndExit, ScreenshotPlugin};
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
 use bevy::prelude::*;
 use bevy::winit::WinitSettings;
@@ -27,6 +32,9 @@ struct Args {
     /// Frames to render before the screenshot.
     #[arg(long, default_value_t = 120)]
     frames: u32,
+    /// Render without a window, into a 1280 × 720 image.
+    #[arg(long)]
+    offscreen: bool,
 }
 
 /// The text shown over an agent.
@@ -43,18 +51,24 @@ fn main() -> AppExit {
         }
     };
     let mut app = App::new();
-    app.add_plugins(agewalk::render::demo_plugins("agewalk line-up"))
-        .insert_resource(WinitSettings::continuous())
-        .insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
-        .add_plugins((
-            AgeWalkPlugin::default(),
-            BodyPlugin,
-            FreeCameraPlugin,
-            EguiPlugin::default(),
-        ))
+    if args.offscreen {
+        app.add_plugins(agewalk::render::offscreen_plugins())
+            .add_plugins(OffscreenPlugin {
+                // 16:9: see `OffscreenPlugin` on other sizes.
+                width: 1280,
+                height: 720,
+                frames: args.frames,
+            });
+    } else {
+        app.add_plugins(agewalk::render::demo_plugins("agewalk line-up"))
+            .insert_resource(WinitSettings::continuous())
+            .add_plugins(EguiPlugin::default())
+            .add_systems(EguiPrimaryContextPass, labels);
+    }
+    app.insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
+        .add_plugins((AgeWalkPlugin::default(), BodyPlugin, FreeCameraPlugin))
         .add_plugins(ScreenshotPlugin)
-        .add_systems(Startup, setup)
-        .add_systems(EguiPrimaryContextPass, labels);
+        .add_systems(Startup, setup);
     agewalk::ecs::share_clip(&mut app, clip);
     if let Some(path) = args.screenshot {
         app.insert_resource(ScreenshotAndExit {

@@ -157,6 +157,11 @@ pub fn offscreen_plugins() -> impl PluginGroup {
 /// Rendering without a window (`--offscreen`): every 3D camera draws into one image of this
 /// size ([`OffscreenTarget`]), [`ScreenshotAndExit`] saves that image, and without a screenshot
 /// the app times its frames ([`FrameTimes`]) and exits after `frames`.
+///
+/// Known problem: keep the size 16:9 (the demos use 1280 × 720). At another aspect (tried:
+/// 1600 × 600) the picture comes out stretched sideways, as if the cameras' projection kept a
+/// 16:9 aspect; marking the projection changed after the target is set did not help. Not
+/// understood yet.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OffscreenPlugin {
     /// Image width (px).

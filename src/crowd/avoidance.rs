@@ -253,19 +253,24 @@ impl Avoidance {
             push -= d / dist * r;
         }
         direction = (direction + push).normalize_or(direction);
-        // Hard walls: near one, nothing of the direction into it.
-        for &k in walls.near(me.position) {
-            let c = walls.segment(k).closest_point(me.position);
-            let d = c - me.position;
-            let dist = d.length();
-            if dist > 1e-6 && dist < me.radius + model.wall_guard {
-                let n = d / dist;
-                let into = direction.dot(n);
-                if into > 0.0 {
-                    direction = (direction - n * into).normalize_or(n.perp());
+        // Hard walls: near one, nothing of a direction into it (the model's and every
+        // alternative below).
+        let off_walls = |mut d: Vec2| {
+            for &k in walls.near(me.position) {
+                let c = walls.segment(k).closest_point(me.position);
+                let to = c - me.position;
+                let dist = to.length();
+                if dist > 1e-6 && dist < me.radius + model.wall_guard {
+                    let n = to / dist;
+                    let into = d.dot(n);
+                    if into > 0.0 {
+                        d = (d - n * into).normalize_or(n.perp());
+                    }
                 }
             }
-        }
+            d
+        };
+        direction = off_walls(direction);
         let facing = me.facing.normalize_or(direction);
         let v0 = me.free_speed.max(0.0);
         // The speed along a direction: the model's, limited by the gap along the way the agent
@@ -301,6 +306,7 @@ impl Avoidance {
             Vec2::from_angle(model.step_turn).rotate(facing),
             Vec2::from_angle(-model.step_turn).rotate(facing),
         ] {
+            let d = off_walls(d);
             if d.dot(direction) > 0.999 {
                 continue;
             }
@@ -467,6 +473,63 @@ mod tests {
         a.wishes(&SpeedModel::default(), &agents, &walls, &mut out);
         assert!(out[0].speed < 0.35, "{:?}", out[0]);
         assert!(out[1].direction.y < -0.01, "{:?}", out[1]);
+    }
+
+    #[test]
+    fn no_wish_points_into_a_near_wall() {
+        // A corridor 2 m wide, crowded, everyone facing and wanting anywhere: whichever
+        // direction wins (the model's or an alternative), nothing of it goes into a wall
+        // within the guard distance.
+        let model = SpeedModel::default();
+        let walls = Walls::new(
+            vec![
+                Segment::new(Vec2::new(-10.0, 1.0), Vec2::new(10.0, 1.0)),
+                Segment::new(Vec2::new(-10.0, -1.0), Vec2::new(10.0, -1.0)),
+            ],
+            model.cutoff,
+        );
+        let mut rng = 5u64;
+        let mut next = || {
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (rng >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut near, mut checked) = (0, 0);
+        for _ in 0..40 {
+            let agents: Vec<Pedestrian> = (0..40)
+                .map(|_| {
+                    let mut p = ped(
+                        next() * 4.0 - 2.0,
+                        next() * 1.9 - 0.95,
+                        Vec2::from_angle(next() * std::f32::consts::TAU),
+                    );
+                    p.facing = Vec2::from_angle(next() * std::f32::consts::TAU);
+                    p.velocity = p.facing * next();
+                    p
+                })
+                .collect();
+            let mut out = Vec::new();
+            Avoidance::default().wishes(&model, &agents, &walls, &mut out);
+            for (p, w) in agents.iter().zip(&out) {
+                for wall_y in [1.0f32, -1.0] {
+                    let gap = (wall_y - p.position.y).abs();
+                    if gap < p.radius + model.wall_guard {
+                        near += 1;
+                        if w.speed <= 0.0 {
+                            continue;
+                        }
+                        checked += 1;
+                        let into = w.direction.y * wall_y.signum();
+                        assert!(into <= 1e-4, "{p:?} wishes {w:?}: {into} into the wall");
+                    }
+                }
+            }
+        }
+        assert!(
+            near > 300 && checked > 100,
+            "{near} near a wall, {checked} moving"
+        );
     }
 
     #[test]

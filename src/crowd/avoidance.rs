@@ -13,7 +13,7 @@
 //!   `(1/ρ − l)/T`, which gives the fundamental diagram its shape.
 //!
 //! One addition of ours, because here the velocity is a wish the walk meets with a lag (a turn
-//! takes a step, a change of speed [`crate::ecs::SPEED_RESPONSE_S`]): walls ahead count in the
+//! takes a step, a change of speed [`crate::ecs::components::SPEED_RESPONSE_S`]): walls ahead count in the
 //! spacing like a neighbour of radius 0, so an agent heading into a wall slows before it
 //! touches it rather than after.
 //!

@@ -240,7 +240,7 @@ impl Recording {
         self.frames
     }
 
-    /// Writes what has been gathered (as [`write`] does for a run).
+    /// Writes what has been gathered (as [`write()`] does for a run).
     pub fn write(&self) -> Result<Vec<PathBuf>, RecordError> {
         let frames = self.frames;
         let out = Outcome {

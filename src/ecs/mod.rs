@@ -15,12 +15,12 @@
 //! | [`Stature`] | component, input | this agent's height: skeleton and motion scaled, cadence by Froude |
 //! | [`Walker`] | component, state | phase, heading, parameters walked, blend and lock state |
 //! | [`WalkerPose`] | component, output | the joints and the planted feet's anchors |
-//! | [`AgeWalkSettings`] | resource | global lock switch, blend time, longest step, fingers |
+//! | [`AgeWalkSettings`] | resource | global lock switch, blend time, longest step, fingers, SIMD lanes |
 //!
-//! Systems run in [`PostUpdate`] (or the schedule given to the plugin), before Bevy's transform
+//! Systems run in [`PostUpdate`](bevy::app::PostUpdate) (or the schedule given to the plugin), before Bevy's transform
 //! propagation, in order: resolve (clips and parameters) → advance phase → animate (one pass per
 //! agent: sample, deform, forward kinematics, stance lock, joints and transform). Steering goes
-//! in [`Update`]; readers go after [`AgeWalkSystems::Animate`]. Agents are processed in
+//! in [`Update`](bevy::app::Update); readers go after [`AgeWalkSystems::Animate`]. Agents are processed in
 //! parallel (give the compute pool every core: [`crowd_task_pools`]) and nothing allocates per
 //! frame once an agent's buffers have their size. Joint output is a per-agent pose buffer
 //! ([`WalkerPose::world`]), not joint entities: one component write per agent instead of one

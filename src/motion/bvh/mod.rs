@@ -1,4 +1,4 @@
-//! BioVision Hierarchy (BVH) files: reading ([`parse`]) and writing ([`write`]).
+//! BioVision Hierarchy (BVH) files: reading ([`parse`]) and writing ([`write()`]).
 //!
 //! What is read, as real exports have it: one `ROOT` with nested `JOINT` and `End Site` blocks;
 //! `OFFSET`; `CHANNELS` with 0–6 distinct channels on **any** joint, in any order of positions and

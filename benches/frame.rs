@@ -28,9 +28,7 @@ use std::time::Duration;
 use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkPlugin, BaseClip};
 use agewalk::render::{BodyPlugin, BoxMannequinPlugin, OffscreenPlugin};
-use bevy::asset::RenderAssetUsages;
 use bevy::mesh::skinning::{SkinnedMesh, SkinnedMeshInverseBindposes};
-use bevy::mesh::{Indices, PrimitiveTopology, VertexAttributeValues};
 use bevy::prelude::*;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
@@ -127,33 +125,7 @@ fn bevy_skinned_app(clip: &BaseClip, agents: usize) -> App {
     let g = &clip.generator;
     let pose = agewalk::body::neutral_pose(g.base.skeleton(), g.deformer.reference());
     let [body, _, _] = agewalk::body::build_lods(&agewalk::body::bind_input(&g.base, &pose));
-    let mesh = Mesh::new(
-        PrimitiveTopology::TriangleList,
-        RenderAssetUsages::RENDER_WORLD,
-    )
-    .with_inserted_attribute(
-        Mesh::ATTRIBUTE_POSITION,
-        body.positions
-            .iter()
-            .map(|p| p.to_array())
-            .collect::<Vec<_>>(),
-    )
-    .with_inserted_attribute(
-        Mesh::ATTRIBUTE_NORMAL,
-        body.normals
-            .iter()
-            .map(|n| n.to_array())
-            .collect::<Vec<_>>(),
-    )
-    .with_inserted_attribute(
-        Mesh::ATTRIBUTE_JOINT_INDEX,
-        VertexAttributeValues::Uint16x4(body.weights.iter().map(|w| w.joints).collect()),
-    )
-    .with_inserted_attribute(
-        Mesh::ATTRIBUTE_JOINT_WEIGHT,
-        body.weights.iter().map(|w| w.weights).collect::<Vec<_>>(),
-    )
-    .with_inserted_indices(Indices::U32(body.indices.clone()));
+    let mesh = agewalk::render::bevy_skinned_body_mesh(&body);
     // A joint's inverse bind pose: the inverse of its model transform in the bind pose.
     let inverse_bindposes: Vec<Mat4> = pose
         .positions

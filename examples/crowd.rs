@@ -24,7 +24,7 @@ use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkPlugin, BaseClip};
 use agewalk::overlay::{OverlayMessage, OverlayPlugin, Selected};
 use agewalk::render::{
-    BodyPlugin, BoxMannequinPlugin, DebugDraw, OffscreenPlugin, ScreenshotAndExit, ScreenshotPlugin,
+    BodyPlugin, BoxMannequinPlugin, DebugDraw, ScreenshotAndExit, ScreenshotPlugin,
 };
 use bevy::asset::RenderAssetUsages;
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
@@ -32,7 +32,6 @@ use bevy::image::{ImageAddressMode, ImageSampler, ImageSamplerDescriptor};
 use bevy::light::CascadeShadowConfigBuilder;
 use bevy::prelude::*;
 use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
-use bevy::winit::WinitSettings;
 use clap::Parser;
 
 #[derive(Parser, Debug, Clone, Resource)]
@@ -124,17 +123,12 @@ fn main() -> AppExit {
         None => None,
     };
     let mut app = App::new();
-    if args.offscreen {
-        app.add_plugins(agewalk::render::offscreen_plugins())
-            .add_plugins(OffscreenPlugin {
-                width: 1280,
-                height: 720,
-                frames: args.frames,
-            });
-    } else {
-        app.add_plugins(agewalk::render::demo_plugins("agewalk crowd"))
-            .insert_resource(WinitSettings::continuous());
-    }
+    agewalk::render::add_window_or_offscreen(
+        &mut app,
+        "agewalk crowd",
+        args.offscreen,
+        args.frames,
+    );
     app.insert_resource(ClearColor(Color::srgb(0.62, 0.75, 0.88)))
         .add_plugins((AgeWalkPlugin::default(), CrowdPlugin, FreeCameraPlugin))
         .insert_resource(CrowdConfig {

@@ -16,10 +16,9 @@ use std::path::PathBuf;
 
 use agewalk::age::{AgeParams, PostureType};
 use agewalk::ecs::{AgeWalk, AgeWalkPlugin, BaseClip, WalkMode};
-use agewalk::render::{BodyPlugin, OffscreenPlugin, ScreenshotAndExit, ScreenshotPlugin};
+use agewalk::render::{BodyPlugin, ScreenshotAndExit, ScreenshotPlugin};
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
 use bevy::prelude::*;
-use bevy::winit::WinitSettings;
 use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
 use clap::Parser;
 
@@ -32,7 +31,7 @@ struct Args {
     /// Frames to render before the screenshot.
     #[arg(long, default_value_t = 120)]
     frames: u32,
-    /// Render without a window, into a 1280 × 720 image.
+    /// Render without a window, into a 1280 × 720 image (16:9: see `OffscreenPlugin`).
     #[arg(long)]
     offscreen: bool,
 }
@@ -51,18 +50,14 @@ fn main() -> AppExit {
         }
     };
     let mut app = App::new();
-    if args.offscreen {
-        app.add_plugins(agewalk::render::offscreen_plugins())
-            .add_plugins(OffscreenPlugin {
-                // 16:9: see `OffscreenPlugin` on other sizes.
-                width: 1280,
-                height: 720,
-                frames: args.frames,
-            });
-    } else {
-        app.add_plugins(agewalk::render::demo_plugins("agewalk line-up"))
-            .insert_resource(WinitSettings::continuous())
-            .add_plugins(EguiPlugin::default())
+    agewalk::render::add_window_or_offscreen(
+        &mut app,
+        "agewalk line-up",
+        args.offscreen,
+        args.frames,
+    );
+    if !args.offscreen {
+        app.add_plugins(EguiPlugin::default())
             .add_systems(EguiPrimaryContextPass, labels);
     }
     app.insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))

@@ -25,16 +25,7 @@ fn app() -> App {
     app
 }
 
-/// Deterministic pseudo-random numbers in [0, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
+use common::Rng;
 
 fn spawn_crowd(app: &mut App, n: usize, seed: u64) -> Vec<Entity> {
     let mut rng = Rng(seed | 1);

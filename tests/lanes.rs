@@ -20,16 +20,7 @@ const POSTURES: [Option<PostureType>; 5] = [
     Some(PostureType::HandOnKnee),
 ];
 
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
+use common::Rng;
 
 /// Parameters of case `i`: the posture types in turn, stride reductions over −0.25..1, with arm
 /// reductions, step widths, double supports and this frame's motion scales mixed in.

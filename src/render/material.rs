@@ -101,6 +101,37 @@ impl MaterialExtension for BodyExtension {
 /// A Bevy mesh of a body: positions and normals in the bind pose, our joints, weights and
 /// regions.
 pub fn body_mesh(body: &BodyMesh) -> Mesh {
+    bind_pose_mesh(body)
+        .with_inserted_attribute(
+            ATTRIBUTE_BODY_JOINTS,
+            VertexAttributeValues::Uint16x4(body.weights.iter().map(|w| w.joints).collect()),
+        )
+        .with_inserted_attribute(
+            ATTRIBUTE_BODY_WEIGHTS,
+            body.weights.iter().map(|w| w.weights).collect::<Vec<_>>(),
+        )
+        .with_inserted_attribute(
+            ATTRIBUTE_BODY_REGION,
+            body.regions.iter().map(|r| *r as u32).collect::<Vec<_>>(),
+        )
+}
+
+/// The same body for Bevy's own skinning (`SkinnedMesh`): its joints and weights in Bevy's
+/// attributes, no regions. The baseline of `benches/frame.rs`.
+pub fn bevy_skinned_body_mesh(body: &BodyMesh) -> Mesh {
+    bind_pose_mesh(body)
+        .with_inserted_attribute(
+            Mesh::ATTRIBUTE_JOINT_INDEX,
+            VertexAttributeValues::Uint16x4(body.weights.iter().map(|w| w.joints).collect()),
+        )
+        .with_inserted_attribute(
+            Mesh::ATTRIBUTE_JOINT_WEIGHT,
+            body.weights.iter().map(|w| w.weights).collect::<Vec<_>>(),
+        )
+}
+
+/// Positions, normals and triangles of a body in its bind pose.
+fn bind_pose_mesh(body: &BodyMesh) -> Mesh {
     Mesh::new(
         PrimitiveTopology::TriangleList,
         RenderAssetUsages::RENDER_WORLD,
@@ -118,18 +149,6 @@ pub fn body_mesh(body: &BodyMesh) -> Mesh {
             .iter()
             .map(|n| n.to_array())
             .collect::<Vec<_>>(),
-    )
-    .with_inserted_attribute(
-        ATTRIBUTE_BODY_JOINTS,
-        VertexAttributeValues::Uint16x4(body.weights.iter().map(|w| w.joints).collect()),
-    )
-    .with_inserted_attribute(
-        ATTRIBUTE_BODY_WEIGHTS,
-        body.weights.iter().map(|w| w.weights).collect::<Vec<_>>(),
-    )
-    .with_inserted_attribute(
-        ATTRIBUTE_BODY_REGION,
-        body.regions.iter().map(|r| *r as u32).collect::<Vec<_>>(),
     )
     .with_inserted_indices(Indices::U32(body.indices.clone()))
 }

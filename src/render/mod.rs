@@ -20,7 +20,7 @@ pub use bodies::{AgentBones, Body, BodyAssets, BodyPlugin, BodySystems, ClipBody
 pub use boxes::{BoxMannequinPlugin, Mannequin, MannequinAssets, MannequinBone};
 pub use material::{
     ATTRIBUTE_BODY_JOINTS, ATTRIBUTE_BODY_REGION, ATTRIBUTE_BODY_WEIGHTS, BodyExtension,
-    BodyLayout, BodyMaterial, body_mesh,
+    BodyLayout, BodyMaterial, bevy_skinned_body_mesh, body_mesh,
 };
 
 use crate::crowd::CrowdAgent;
@@ -152,6 +152,23 @@ pub fn offscreen_plugins() -> impl PluginGroup {
             ..default()
         })
         .disable::<bevy::winit::WinitPlugin>()
+}
+
+/// The demos' rendering: a window of 1280 × 720 titled `title` (redrawn continuously), or with
+/// `offscreen` no window and an image of that size ([`OffscreenPlugin`], `frames` to run when
+/// no screenshot is asked for).
+pub fn add_window_or_offscreen(app: &mut App, title: &str, offscreen: bool, frames: u32) {
+    if offscreen {
+        app.add_plugins(offscreen_plugins())
+            .add_plugins(OffscreenPlugin {
+                width: 1280,
+                height: 720,
+                frames,
+            });
+    } else {
+        app.add_plugins(demo_plugins(title))
+            .insert_resource(bevy::winit::WinitSettings::continuous());
+    }
 }
 
 /// Rendering without a window (`--offscreen`): every 3D camera draws into one image of this

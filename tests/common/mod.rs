@@ -55,4 +55,17 @@ pub fn run_watching_feet(
     feet.finish()
 }
 
+/// Deterministic pseudo-random numbers in [0, 1) (xorshift).
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// The next number.
+    pub fn next(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
 pub mod variants;

@@ -13,6 +13,12 @@
 //! and last [`PlantCheckParams::trim_s`] (touch-down and lift-off) are left out, and over the
 //! rest it reports the largest horizontal move between two frames and the largest distance from
 //! where the point was at the start.
+//!
+//! The lowest height is only known from what the point has done so far. When a plant ends, the
+//! frames at its ends that are no longer low by the lowest height known then (it can only have
+//! come down) are left out before the trim: a foot first seen with its heel raised (an agent
+//! spawned in mid-stride) would otherwise have the last frames of its first touch-down, still
+//! coming down 2 mm above where it rests, counted as planted.
 
 use glam::Vec3;
 
@@ -202,7 +208,14 @@ impl PlantCheck {
     }
 
     fn close(&mut self, i: usize) {
-        let run = std::mem::take(&mut self.tracks[i].run);
+        let mut run = std::mem::take(&mut self.tracks[i].run);
+        // The ends of the run judged again by the lowest height known now.
+        let low = self.tracks[i].lowest + self.params.height_m;
+        let lead = run.iter().take_while(|r| r.0.y > low).count();
+        let tail = run[lead..].iter().rev().take_while(|r| r.0.y > low).count();
+        run.truncate(run.len() - tail);
+        run.drain(..lead);
+        self.tracks[i].run_start += lead as u64;
         let duration: f32 = run.iter().map(|r| r.1).sum();
         if run.len() >= 2 && duration >= self.params.min_plant_s && !self.tracks[i].run_in_warmup {
             let mean_dt = duration / run.len() as f32;
@@ -227,7 +240,6 @@ impl PlantCheck {
             }
         }
         // Keep the buffer's allocation.
-        let mut run = run;
         run.clear();
         self.tracks[i].run = run;
     }
@@ -279,6 +291,63 @@ mod tests {
         );
         // 40 frames, less the trimmed ends, at 1 mm a frame.
         assert!(creeping.worst_drift_m > 0.03, "{creeping:?}");
+    }
+
+    #[test]
+    fn a_first_touch_down_from_a_raised_start_is_judged_by_the_floor_it_finds() {
+        // First seen 6 mm above its floor (a heel rising at spawn), it swings and comes down
+        // moving 2.5 mm a frame over its last frames (from 12 to 6.5 mm above the floor, low
+        // by what it has seen so far), then stands 1.5 s at 0.02 m, still; a later plant at the
+        // floor creeps 1 mm a frame.
+        let mut points: Vec<Vec3> = (0..10).map(|_| Vec3::new(0.0, 0.026, 0.0)).collect();
+        let mut x = 0.0f32;
+        for k in 0..30 {
+            x += 0.02;
+            let s = k as f32 / 30.0;
+            points.push(Vec3::new(
+                0.0,
+                0.026 + 0.1 * (std::f32::consts::PI * s).sin(),
+                x,
+            ));
+        }
+        for y in [0.032, 0.029, 0.0275, 0.0265, 0.021] {
+            x += 0.0025;
+            points.push(Vec3::new(0.0, y, x));
+        }
+        points.extend((0..90).map(|_| Vec3::new(0.0, 0.02, x)));
+        // Past the warm-up: the same descent, then a plant that creeps.
+        for k in 0..30 {
+            x += 0.02;
+            let s = k as f32 / 30.0;
+            points.push(Vec3::new(
+                0.0,
+                0.02 + 0.1 * (std::f32::consts::PI * s).sin(),
+                x,
+            ));
+        }
+        for y in [0.032, 0.029, 0.0275, 0.0265, 0.021] {
+            x += 0.0025;
+            points.push(Vec3::new(0.0, y, x));
+        }
+        for _ in 0..60 {
+            x += 0.001;
+            points.push(Vec3::new(0.0, 0.02, x));
+        }
+        points.push(Vec3::new(0.0, 0.2, x + 0.3));
+        let mut c = PlantCheck::new(
+            1,
+            PlantCheckParams {
+                warmup_s: 0.1,
+                ..PlantCheckParams::default()
+            },
+        );
+        for &p in &points {
+            c.push(1.0 / 60.0, &[p]);
+        }
+        let r = c.finish();
+        // The descents are not planted frames; the creep is measured.
+        assert_eq!(r.plants, 2, "{r:?}");
+        assert!((r.worst_slide_m - 0.001).abs() < 1e-5, "{r:?}");
     }
 
     #[test]

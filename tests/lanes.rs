@@ -6,20 +6,14 @@
 mod common;
 
 use agewalk::age::{
-    AgeParams, DeformScratch, JointSet, LANES, LaneScratch, ModelScratch, PostureType,
-    PreparedDeform,
+    AgeParams, DeformScratch, JointSet, LANES, LaneScratch, ModelScratch, PreparedDeform,
 };
+use agewalk::ecs::systems::POSTURES;
+use agewalk::ecs::{AgeWalk, AgeWalkClip, AgeWalkSettings, BaseClip, WalkClip, Walker, WalkerPose};
 use agewalk::locomotion::WalkGenerator;
 use agewalk::motion::{ModelPose, Pose, forward_kinematics, rotation_angle};
 
-const POSTURES: [Option<PostureType>; 5] = [
-    None,
-    Some(PostureType::Extended),
-    Some(PostureType::SShaped),
-    Some(PostureType::Flexed),
-    Some(PostureType::HandOnKnee),
-];
-
+use bevy::prelude::*;
 use common::Rng;
 
 /// Parameters of case `i`: the posture types in turn, stride reductions over −0.25..1, with arm
@@ -48,10 +42,6 @@ fn case(i: usize, rng: &mut Rng) -> (AgeParams, f32, (f32, f32)) {
         params
     };
     (params, rng.next(), scale)
-}
-
-fn generator(clip: &agewalk::ecs::BaseClip) -> &WalkGenerator {
-    &clip.generator
 }
 
 /// Runs `cases` groups of four agents with random parameters through the lanes and hands each
@@ -98,7 +88,7 @@ fn for_each_lane(
 #[test]
 fn lanes_equal_the_scalar_runtime_for_every_posture_and_stride() {
     for clip in [common::shipped(), common::shipped_07()] {
-        let g = generator(clip);
+        let g = &clip.generator;
         let (mut scalar, mut ms) = (ModelPose::default(), ModelScratch::default());
         let (mut worst_p, mut worst_r, mut n) = (0.0f32, 0.0f32, 0);
         for_each_lane(
@@ -131,7 +121,7 @@ fn lanes_equal_the_scalar_runtime_for_every_posture_and_stride() {
 /// forward kinematics), for every posture type and stride reductions from −0.25 to 1.
 #[test]
 fn lanes_stay_within_a_millimetre_and_a_fifth_of_a_degree_of_the_reference() {
-    let g = generator(common::shipped());
+    let g = &common::shipped().generator;
     let (base, d) = (&g.base, &g.deformer);
     let skel = base.skeleton();
     let (mut sample, mut pose, mut ds) =
@@ -190,7 +180,7 @@ fn lanes_stay_within_a_millimetre_and_a_fifth_of_a_degree_of_the_reference() {
 /// unscaled ones, other postures).
 #[test]
 fn a_lane_depends_on_its_own_inputs_alone() {
-    let g = generator(common::shipped());
+    let g = &common::shipped().generator;
     let (base, d) = (&g.base, &g.deformer);
     let mut rng = Rng(77);
     let mut prepared: Vec<PreparedDeform> = Vec::new();
@@ -243,9 +233,6 @@ fn a_lane_depends_on_its_own_inputs_alone() {
 }
 
 // ---- Through the ECS: the crowd's frame groups agents into lanes ----
-
-use agewalk::ecs::{AgeWalk, AgeWalkClip, AgeWalkSettings, BaseClip, WalkClip, Walker, WalkerPose};
-use bevy::prelude::*;
 
 /// A crowd of `n` agents of mixed ages (`spawn_age_grid`), after `before` other agents of the
 /// same clip (which shift every later agent's lane), with agents of the second shipped clip

@@ -218,6 +218,15 @@ pub struct ModelScratch {
     positions: Vec<Vec3A>,
 }
 
+/// [`fast_slerp`]'s correction polynomials in the angle's cosine `d`: `ka = k₀ + d(k₁ + d(k₂ −
+/// d k₃))`, `kb = k₀ + d(k₁ + d k₂)` (shared with the lane-wise copy in [`super::lanes`]).
+pub(super) const SLERP_KA: [f32; 4] = [1.0904, -3.2452, 3.55645, 1.43519];
+pub(super) const SLERP_KB: [f32; 3] = [0.848013, -1.06021, 0.215638];
+/// The squared lengths [`fast_slerp`] normalises by Newton's method, and its linear first guess
+/// of `1/√x` there (`g₀ − g₁ x`).
+pub(super) const SLERP_NEWTON_RANGE: std::ops::RangeInclusive<f32> = 0.45..=1.15;
+pub(super) const SLERP_GUESS: (f32, f32) = (1.62, 0.62);
+
 /// Rotation from `a` towards `b` by the fraction `t` of the angle between them: a normalised
 /// lerp with Kapoulkine's correction of the parameter ("faster quaternion interpolation", 2015),
 /// within about 1e-3 rad of a slerp for `t` in 0..1 (6e-3 at 120° and `t` = 1.25) at a fraction
@@ -226,8 +235,10 @@ pub struct ModelScratch {
 pub fn fast_slerp(a: Quat, b: Quat, t: f32) -> Quat {
     let ca = a.dot(b);
     let d = ca.abs();
-    let ka = 1.0904 + d * (-3.2452 + d * (3.55645 - d * 1.43519));
-    let kb = 0.848013 + d * (-1.06021 + d * 0.215638);
+    let [a0, a1, a2, a3] = SLERP_KA;
+    let [b0, b1, b2] = SLERP_KB;
+    let ka = a0 + d * (a1 + d * (a2 - d * a3));
+    let kb = b0 + d * (b1 + d * b2);
     let k = ka * (t - 0.5) * (t - 0.5) + kb;
     let ot = t + t * (t - 0.5) * (t - 1.0) * k;
     let b = if ca < 0.0 { -b } else { b };
@@ -237,10 +248,10 @@ pub fn fast_slerp(a: Quat, b: Quat, t: f32) -> Quat {
     // to stall on): three steps reach 1e-7 on 0.45..1.15, which covers the factors and angles
     // met here; anything else is normalised the slow way.
     let n2 = (1.0 - ot) * (1.0 - ot) + ot * ot + 2.0 * ot * (1.0 - ot) * d;
-    if !(0.45..=1.15).contains(&n2) {
+    if !SLERP_NEWTON_RANGE.contains(&n2) {
         return Quat::from_vec4(v).normalize();
     }
-    let mut y = 1.62 - 0.62 * n2;
+    let mut y = SLERP_GUESS.0 - SLERP_GUESS.1 * n2;
     y *= 1.5 - 0.5 * n2 * y * y;
     y *= 1.5 - 0.5 * n2 * y * y;
     y *= 1.5 - 0.5 * n2 * y * y;

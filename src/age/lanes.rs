@@ -19,7 +19,10 @@
 
 use glam::{BVec4A, Mat4, Quat, Vec3, Vec4};
 
-use super::deform::{Deformer, JointSet, JointStep, NO_PARENT, PreparedDeform, Scaling};
+use super::deform::{
+    Deformer, JointSet, JointStep, NO_PARENT, PreparedDeform, SLERP_GUESS, SLERP_KA, SLERP_KB,
+    SLERP_NEWTON_RANGE, Scaling,
+};
 use crate::motion::cycle::GaitCycle;
 use crate::motion::pose::ModelPose;
 
@@ -236,8 +239,10 @@ fn fast_slerp(a: &QuatX4, b: &QuatX4, t: Vec4) -> QuatX4 {
     let ca = a.dot(b);
     let d = ca.abs();
     let s = Vec4::splat;
-    let ka = s(1.0904) + d * (s(-3.2452) + d * (s(3.55645) - d * s(1.43519)));
-    let kb = s(0.848013) + d * (s(-1.06021) + d * s(0.215638));
+    let [a0, a1, a2, a3] = SLERP_KA.map(s);
+    let [b0, b1, b2] = SLERP_KB.map(s);
+    let ka = a0 + d * (a1 + d * (a2 - d * a3));
+    let kb = b0 + d * (b1 + d * b2);
     let h = t - s(0.5);
     let k = ka * h * h + kb;
     let ot = t + t * h * (t - s(1.0)) * k;
@@ -245,8 +250,9 @@ fn fast_slerp(a: &QuatX4, b: &QuatX4, t: Vec4) -> QuatX4 {
     let v = a.lerp(&b.scale(sign), ot);
     let u = s(1.0) - ot;
     let n2 = u * u + ot * ot + s(2.0) * ot * u * d;
-    let in_range = n2.cmpge(s(0.45)) & n2.cmple(s(1.15));
-    let mut y = s(1.62) - s(0.62) * n2;
+    let in_range =
+        n2.cmpge(s(*SLERP_NEWTON_RANGE.start())) & n2.cmple(s(*SLERP_NEWTON_RANGE.end()));
+    let mut y = s(SLERP_GUESS.0) - s(SLERP_GUESS.1) * n2;
     for _ in 0..3 {
         y *= s(1.5) - s(0.5) * n2 * y * y;
     }

@@ -393,6 +393,16 @@ mod tests {
     use super::*;
     use crate::crowd::geometry::{Segment, Walls};
 
+    /// Deterministic pseudo-random numbers in [0, 1) from `seed`.
+    fn lcg(mut rng: u64) -> impl FnMut() -> f32 {
+        move || {
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (rng >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
     fn ped(x: f32, y: f32, dir: Vec2) -> Pedestrian {
         Pedestrian {
             position: Vec2::new(x, y),
@@ -488,13 +498,7 @@ mod tests {
             ],
             model.cutoff,
         );
-        let mut rng = 5u64;
-        let mut next = || {
-            rng = rng
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (rng >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = lcg(5);
         let (mut near, mut checked) = (0, 0);
         for _ in 0..40 {
             let agents: Vec<Pedestrian> = (0..40)
@@ -538,13 +542,7 @@ mod tests {
         // evaluation with one cell for everyone.
         let model = SpeedModel::default();
         for spread in [3.0f32, 60.0] {
-            let mut rng = 11u64;
-            let mut next = || {
-                rng = rng
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (rng >> 40) as f32 / (1u64 << 24) as f32
-            };
+            let mut next = lcg(11);
             let agents: Vec<Pedestrian> = (0..300)
                 .map(|_| {
                     let a = next() * std::f32::consts::TAU;

@@ -453,6 +453,7 @@ pub struct AnimateScratch {
 /// One agent in [`animate`]'s frame: what it reads and writes, borrowed from the query.
 struct Animated<'a> {
     clip: AssetId<BaseClip>,
+    base: &'a BaseClip,
     mode: WalkMode,
     w: &'a mut Walker,
     p: &'a mut WalkerPose,
@@ -672,9 +673,9 @@ pub fn animate(
         .iter_mut()
         .filter_map(|(mode, w, p, transform)| {
             let clip = w.clip.filter(|_| w.resolved.is_some())?.id;
-            clips.get(clip)?;
             Some(Animated {
                 clip,
+                base: clips.get(clip)?,
                 mode: *mode,
                 w: w.into_inner(),
                 p: p.into_inner(),
@@ -688,13 +689,13 @@ pub fn animate(
     }
     let pool = bevy::tasks::ComputeTaskPool::get();
     let batch = animate_batch(animated.len(), pool.thread_num());
-    let (clips, settings, scratch) = (&*clips, &*settings, &*scratch);
+    let (settings, scratch) = (&*settings, &*scratch);
     pool.scope(|tasks| {
         for chunk in animated.chunks_mut(batch) {
             tasks.spawn(async move {
                 let mut rest = chunk;
                 while let Some(first) = rest.first() {
-                    let clip = first.clip;
+                    let (clip, base) = (first.clip, first.base);
                     let n = rest
                         .iter()
                         .take(LANES)
@@ -702,9 +703,7 @@ pub fn animate(
                         .count();
                     let (group, tail) = rest.split_at_mut(n);
                     rest = tail;
-                    if let Some(base) = clips.get(clip) {
-                        scratch.scope(|s| animate_group(group, base, settings, joint_set, s));
-                    }
+                    scratch.scope(|s| animate_group(group, base, settings, joint_set, s));
                 }
             });
         }

@@ -301,38 +301,31 @@ mod tests {
         // floor creeps 1 mm a frame.
         let mut points: Vec<Vec3> = (0..10).map(|_| Vec3::new(0.0, 0.026, 0.0)).collect();
         let mut x = 0.0f32;
-        for k in 0..30 {
-            x += 0.02;
-            let s = k as f32 / 30.0;
-            points.push(Vec3::new(
-                0.0,
-                0.026 + 0.1 * (std::f32::consts::PI * s).sin(),
-                x,
-            ));
-        }
-        for y in [0.032, 0.029, 0.0275, 0.0265, 0.021] {
-            x += 0.0025;
-            points.push(Vec3::new(0.0, y, x));
-        }
-        points.extend((0..90).map(|_| Vec3::new(0.0, 0.02, x)));
+        // A swing from height `from`, then the descent, then `frames` at the floor creeping by
+        // `creep` a frame.
+        let mut step = |points: &mut Vec<Vec3>, from: f32, frames: usize, creep: f32| {
+            for k in 0..30 {
+                x += 0.02;
+                let s = k as f32 / 30.0;
+                points.push(Vec3::new(
+                    0.0,
+                    from + 0.1 * (std::f32::consts::PI * s).sin(),
+                    x,
+                ));
+            }
+            for y in [0.032, 0.029, 0.0275, 0.0265, 0.021] {
+                x += 0.0025;
+                points.push(Vec3::new(0.0, y, x));
+            }
+            for _ in 0..frames {
+                x += creep;
+                points.push(Vec3::new(0.0, 0.02, x));
+            }
+            x
+        };
+        step(&mut points, 0.026, 90, 0.0);
         // Past the warm-up: the same descent, then a plant that creeps.
-        for k in 0..30 {
-            x += 0.02;
-            let s = k as f32 / 30.0;
-            points.push(Vec3::new(
-                0.0,
-                0.02 + 0.1 * (std::f32::consts::PI * s).sin(),
-                x,
-            ));
-        }
-        for y in [0.032, 0.029, 0.0275, 0.0265, 0.021] {
-            x += 0.0025;
-            points.push(Vec3::new(0.0, y, x));
-        }
-        for _ in 0..60 {
-            x += 0.001;
-            points.push(Vec3::new(0.0, 0.02, x));
-        }
+        let x = step(&mut points, 0.02, 60, 0.001);
         points.push(Vec3::new(0.0, 0.2, x + 0.3));
         let mut c = PlantCheck::new(
             1,

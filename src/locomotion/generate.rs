@@ -8,7 +8,7 @@ use crate::age::{AgeParams, Deformer, JointSet, ModelScratch, PreparedDeform};
 use crate::motion::clip::Clip;
 use crate::motion::contact::Support;
 use crate::motion::cycle::{BaseHeights, GaitCycle, add_travel, travel_carrier};
-use crate::motion::ik::{reachable_shift, turn_end, two_bone_ik};
+use crate::motion::ik::{leg_reach, reachable_shift, turn_end, two_bone_ik};
 use crate::motion::pose::{ModelPose, Pose, local_pose_from_model};
 use crate::motion::roles::Side;
 
@@ -387,6 +387,20 @@ impl FootLock {
         self.release_all();
     }
 
+    /// Where foot `i`'s support point `s` is held this frame (world), `now` being where the
+    /// pose puts it and `ground` the height it is held at: its horizontal position held from
+    /// the plant (a heel-to-toe switch keeps the hold's displacement, so nothing pops), `now`
+    /// for a new plant.
+    fn hold_of(&self, i: usize, s: Support, now: Vec3, ground: f32) -> Vec3 {
+        let mut anchor = match self.held[i] {
+            Some((held_s, a)) if held_s == s => a,
+            Some(_) => now + self.release[i].start,
+            None => now,
+        };
+        anchor.y = ground;
+        anchor
+    }
+
     /// How far the body must come down (m, 0 or more) for the other planted foot, the one that
     /// is not the pivot, to reach its hold with a leg not quite straight. In double support the
     /// scaled leg angles do not keep the feet as far apart as the capture did; where the
@@ -401,21 +415,17 @@ impl FootLock {
             let Some(s) = input.support[i].filter(|_| side != pivot) else {
                 continue;
             };
-            // The hold as the lock's loop below will set it (a heel-to-toe switch keeps the
-            // hold's displacement).
+            // A foot planted only now is where it is: nothing to reach.
+            if self.held[i].is_none() {
+                continue;
+            }
             let support = self.to_world(base.support_point(model, side, s));
-            let anchor = match self.held[i] {
-                Some((held_s, a)) if held_s == s => a,
-                Some(_) => support + self.release[i].start,
-                None => continue,
-            };
-            let [hip, knee, ankle] = base.leg_chain(side).joints;
-            let reach = ((model.positions[knee] - model.positions[hip]).length()
-                + (model.positions[ankle] - model.positions[knee]).length())
-                * 0.999;
-            // Where the ankle must go for the support point to be on its anchor.
             let ground = input.support_height(side, s) + input.height_bias;
-            let held = Vec3::new(anchor.x, ground, anchor.z);
+            let held = self.hold_of(i, s, support, ground);
+            let chain = base.leg_chain(side);
+            let [hip, _, ankle] = chain.joints;
+            let reach = leg_reach(model, chain);
+            // Where the ankle must go for the support point to be on its anchor.
             let target = self.to_world(model.positions[ankle]) + (held - support);
             let from = self.to_world(model.positions[hip]) - target;
             let across = from.x * from.x + from.z * from.z;
@@ -541,15 +551,8 @@ impl FootLock {
                 Some(s) => {
                     let w = self.to_world(base.support_point(model, side, s));
                     let ground = input.support_height(side, s) + input.height_bias;
-                    // Horizontal position held from the plant (a heel-to-toe switch keeps the
-                    // hold's displacement, so nothing pops); height as in the base pose now.
                     let was_held = self.held[i].is_some();
-                    let mut anchor = match self.held[i] {
-                        Some((held_s, a)) if held_s == s => a,
-                        Some(_) => w + self.release[i].start,
-                        None => w,
-                    };
-                    anchor.y = ground;
+                    let anchor = self.hold_of(i, s, w, ground);
                     self.held[i] = Some((s, anchor));
                     // The pivot's hold is the handover, as applied above.
                     let d = if is_pivot { pivot_hold } else { anchor - w };

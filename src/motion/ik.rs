@@ -113,17 +113,25 @@ pub fn two_bone_ik(model: &mut ModelPose, chain: &LegChain, target: Vec3, fallba
     }
 }
 
-/// The part of `shift` (model space) the chain's end joint can be moved by and still be reached:
-/// `shift` itself when the hip can reach the moved end joint, else the fraction of it that
-/// brings the end joint to the edge of the leg's reach (a little short of straight).
-pub fn reachable_shift(model: &ModelPose, chain: &LegChain, shift: Vec3) -> Vec3 {
+/// How far the chain's root can be from its end joint with the middle joint a little short of
+/// straight (0.999 of the two bones' lengths, as they are in `model`).
+pub fn leg_reach(model: &ModelPose, chain: &LegChain) -> f32 {
     let [root, mid, end] = chain.joints;
     let (h, k, a) = (
         model.positions[root],
         model.positions[mid],
         model.positions[end],
     );
-    let reach = ((k - h).length() + (a - k).length()) * 0.999;
+    ((k - h).length() + (a - k).length()) * 0.999
+}
+
+/// The part of `shift` (model space) the chain's end joint can be moved by and still be reached:
+/// `shift` itself when the hip can reach the moved end joint, else the fraction of it that
+/// brings the end joint to the edge of the leg's reach (a little short of straight).
+pub fn reachable_shift(model: &ModelPose, chain: &LegChain, shift: Vec3) -> Vec3 {
+    let [root, _, end] = chain.joints;
+    let (h, a) = (model.positions[root], model.positions[end]);
+    let reach = leg_reach(model, chain);
     let to = a + shift - h;
     if to.length_squared() <= reach * reach || !to.is_finite() {
         return shift;

@@ -77,6 +77,17 @@ fn the_cli_names_the_file_and_problem_and_exits_with_2() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // An unknown avoidance model is named, with the ones there are.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_agewalk"))
+        .args(["scenario", "rimea1", "--model", "orca"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("orca") && err.contains("cfsm") && err.contains("avm"),
+        "{err}"
+    );
     std::fs::remove_dir_all(dir).ok();
 }
 

@@ -49,8 +49,9 @@ fn rimea1_one_agent_walks_the_corridor_in_the_time_its_free_speed_says() {
 #[test]
 fn ring_speed_falls_with_density_and_follows_weidmann() {
     // The fundamental diagram holds within 15 % of Weidmann at 0.5 and 1 persons/m² (feet
-    // planted); at 2 /m² and above the crowd jams (stop and go) and walks slower than
-    // Weidmann's curve, with planted feet sliding in the stops and starts: docs/CROWD.md.
+    // planted); at 2 /m² it held on three seeds of three in 50 s runs, but the crowd walks stop
+    // and go and the ratio moves by tens of per cent between seeds, so it is checked only to
+    // fall; at 3 /m² and above the crowd jams: docs/CROWD.md.
     let mut ratios = Vec::new();
     for density in [0.5, 1.0, 2.0] {
         let (_, report) = walk(

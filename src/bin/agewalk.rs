@@ -5,7 +5,8 @@
 //! - `agewalk age FILE.bvh -o OUT.bvh [--age Y] [--posture ...]`: the walk of an older person;
 //! - `agewalk soak [FILE.bvh] [--agents N] [--hours H | --minutes M]`: a long headless crowd run
 //!   that checks planted feet, bounds, accumulators and memory;
-//! - `agewalk scenario NAME [--agents N] [--density D] [--seconds T] [--seed S] [--record DIR]`:
+//! - `agewalk scenario NAME [--agents N] [--density D] [--seconds T] [--seed S] [--model M]
+//!   [--record DIR]`:
 //!   a standard pedestrian scenario (rimea1, ring, rimea6, rimea7, counterflow, bottleneck,
 //!   plaza), its figures and whether its criterion holds.
 //!
@@ -149,6 +150,11 @@ struct ScenarioArgs {
     /// Ages drawn uniformly from a range, e.g. `--ages 20-80`.
     #[arg(long, value_name = "FROM-TO")]
     ages: Option<String>,
+    /// The avoidance model's neighbour repulsion: `cfsm` (the collision-free speed model's,
+    /// along the line between two agents) or `avm` (the anticipation velocity model's, sideways
+    /// to the wanted way, away from where the neighbour will be). Default: the crate's.
+    #[arg(long, value_name = "cfsm|avm", value_parser = parse_model)]
+    model: Option<agewalk::crowd::Repulsion>,
     /// Write `DIR/trajectories.txt` (PedPy's format) and `DIR/agent_ID.bvh`.
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
@@ -258,6 +264,18 @@ fn main() -> ExitCode {
     }
 }
 
+/// `--model cfsm|avm` as the avoidance's neighbour repulsion.
+fn parse_model(text: &str) -> Result<agewalk::crowd::Repulsion, String> {
+    match text {
+        "cfsm" => Ok(agewalk::crowd::Repulsion::Radial),
+        "avm" => Ok(agewalk::crowd::Repulsion::LATERAL),
+        _ => Err(format!(
+            "--model wants cfsm (collision-free speed model) or avm (anticipation velocity \
+             model); got {text:?}"
+        )),
+    }
+}
+
 /// `--ages 20-80` as a range.
 fn parse_ages(text: &str) -> Result<(f32, f32), String> {
     let bad = || format!("--ages wants FROM-TO in years, e.g. 20-80; got {text:?}");
@@ -297,6 +315,7 @@ fn scenario(args: &ScenarioArgs) -> Result<(), Failure> {
             seconds: args.seconds,
             seed: args.seed,
             ages,
+            repulsion: args.model,
         };
         let scene = scenario::build(args.name, &options).map_err(|e| e.to_string())?;
         let run_options = run::RunOptions {

@@ -14,8 +14,12 @@
 //!
 //! One addition of ours, because here the velocity is a wish the walk meets with a lag (a turn
 //! takes a step, a change of speed [`crate::ecs::components::SPEED_RESPONSE_S`]): walls ahead count in the
-//! spacing like a neighbour of radius 0, so an agent heading into a wall slows before it
-//! touches it rather than after.
+//! spacing (how far the body's disc walks along the line before it touches the wall), so an
+//! agent heading into a wall slows before it touches it rather than after. The others are
+//! listed at [`SpeedModel`]'s fields and [`Avoidance::wish`].
+//!
+//! The neighbours' repulsion is the collision-free speed model's or the anticipation velocity
+//! model's ([`Repulsion`]).
 //!
 //! The defaults are JuPedSim's except the body radius and time gap, calibrated so the ring
 //! scenario's speed–density relation follows Weidmann (1993) within 15 % from 0.5 to 3 persons
@@ -59,6 +63,8 @@ pub struct SpeedModel {
     /// The turn (radians) a walk makes within about a step, for the alternative directions
     /// tried beside the model's (see [`Avoidance::wish`]).
     pub step_turn: f32,
+    /// How neighbours turn the direction (the models differ here only).
+    pub repulsion: Repulsion,
     /// Neighbours and walls farther than this (m) are ignored (their repulsion is below
     /// `a · exp(−(cutoff − l)/D)` and they are beyond any spacing that limits the speed).
     pub cutoff: f32,
@@ -77,17 +83,56 @@ impl Default for SpeedModel {
             facing_time_gap: 0.5,
             turn_floor: 0.35,
             step_turn: 0.5,
+            repulsion: Repulsion::Radial,
             cutoff: 2.0,
         }
     }
+}
+
+/// How neighbours turn an agent's direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Repulsion {
+    /// The collision-free speed model's (Tordeux et al. 2016): each neighbour pushes along the
+    /// line between the two, `−a · exp((l − d)/D) · (xⱼ − xᵢ)/d`, back as much as aside.
+    Radial,
+    /// The anticipation velocity model's (Xu, Chraibi & Seyfried 2021, "Anticipation in a
+    /// velocity-based model for pedestrian dynamics", *Transportation Research C* 128, 103464,
+    /// Eqs. 1–5, as JuPedSim's `AnticipationVelocityModel` implements them): only neighbours
+    /// ahead (of the wanted or the facing direction) count; each pushes **sideways** to the
+    /// wanted direction, away from where it will be `anticipation_s` from now, with strength
+    /// `a · (1 + ½ (1 − e₀ · eⱼ)) · exp(−max(0, d − l − closing · anticipation_s)/D)`, twice as
+    /// strong for someone walking against the agent as for someone walking with it. Where
+    /// the neighbour will be straight ahead (within 1 mm of the line), the agent keeps right
+    /// (JuPedSim picks a side at random; ours is deterministic, so runs repeat).
+    Lateral {
+        /// How far ahead (s) the neighbour's position and the closing speed are anticipated.
+        /// The paper and JuPedSim: 1.
+        anticipation_s: f32,
+        /// Ours: someone coming the other way sends the agent to its left only if it will be
+        /// more than this (m) to the agent's right; otherwise the agent keeps right. People
+        /// meeting head-on have a side preference (Moussaïd et al. 2009, "Experimental study of
+        /// the behavioural mechanisms underlying self-organization in human crowds", *Proc. R.
+        /// Soc. B* 276, 2755–2762), and with it opposing streams form lanes. The paper: 0
+        /// (a side at random when straight ahead).
+        keep_right_m: f32,
+    },
+}
+
+impl Repulsion {
+    /// The anticipation velocity model's repulsion with its published anticipation time.
+    pub const LATERAL: Repulsion = Repulsion::Lateral {
+        anticipation_s: 1.0,
+        keep_right_m: 0.0,
+    };
 }
 
 /// Body radius of an agent (m): half the shoulder-width disc the model keeps apart. Calibrated
 /// against Weidmann's fundamental diagram (`docs/CROWD.md`); JuPedSim's default is 0.2.
 pub const BODY_RADIUS_M: f32 = 0.17;
 
-/// Below this speed (m/s) an agent counts as standing: its next step is a first step.
-const STANDING_SPEED: f32 = 0.3;
+/// Below this speed (m/s) an agent is slow enough (or standing) to turn away from a neighbour
+/// on its line without keeping the gap to it (it still keeps the gap to a wall).
+const WALKING_SPEED: f32 = 0.3;
 
 /// One agent as the model sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,7 +145,8 @@ pub struct Pedestrian {
     pub free_speed: f32,
     /// Where it wants to go: a unit direction (zero: it wants to stand).
     pub desired: Vec2,
-    /// How it is moving now (m/s), for the anticipation; zero if unknown.
+    /// How it is moving now (m/s), for the anticipation; zero when it stands still (or if
+    /// unknown).
     pub velocity: Vec2,
     /// The unit direction it faces now (its walk turns towards the wish at a limited rate);
     /// zero if unknown (then it counts as facing the wish).
@@ -227,6 +273,8 @@ impl Avoidance {
         }
         let cutoff2 = model.cutoff * model.cutoff;
         let mut direction = me.desired.normalize_or(Vec2::X);
+        let wanted = direction;
+        let facing_now = me.facing.normalize_or(wanted);
         let mut push = Vec2::ZERO;
         self.for_each_near(me.position, |j| {
             if j == i {
@@ -239,8 +287,40 @@ impl Avoidance {
             }
             let dist = dist2.sqrt();
             let l = me.radius + agents[j].radius;
-            let r = model.neighbour_strength * ((l - dist) / model.neighbour_range).exp();
-            push -= d / dist * r;
+            let e = d / dist;
+            match model.repulsion {
+                Repulsion::Radial => {
+                    let r = model.neighbour_strength * ((l - dist) / model.neighbour_range).exp();
+                    push -= e * r;
+                }
+                Repulsion::Lateral {
+                    anticipation_s,
+                    keep_right_m,
+                } => {
+                    // Perceived only ahead of where it wants to go or where it faces.
+                    if wanted.dot(e) < 0.0 && facing_now.dot(e) < 0.0 {
+                        return;
+                    }
+                    let other = agents[j];
+                    let closing = (me.velocity - other.velocity).dot(e) * anticipation_s;
+                    let gap = (dist - l - closing).max(0.0);
+                    let other_faces = other.facing.normalize_or(other.desired.normalize_or_zero());
+                    let against = 1.0 + 0.5 * (1.0 - wanted.dot(other_faces));
+                    let r =
+                        model.neighbour_strength * against * (-gap / model.neighbour_range).exp();
+                    // Away from where the neighbour will be; to the agent's right (ground
+                    // (x, y) = Bevy (X, Z), Y up: the right of a heading `h` is `h.perp()`)
+                    // when it will be straight ahead.
+                    let right = wanted.perp();
+                    let side = right.dot(d + other.velocity * anticipation_s);
+                    let threshold = if other_faces.dot(wanted) < 0.0 {
+                        keep_right_m.max(1e-3)
+                    } else {
+                        1e-3
+                    };
+                    push += if side > threshold { -right } else { right } * r;
+                }
+            }
         });
         for &k in walls.near(me.position) {
             let c = walls.segment(k).closest_point(me.position);
@@ -281,13 +361,23 @@ impl Avoidance {
             let mut v = (self.spacing(model, agents, walls, i, d) / model.time_gap).min(v0);
             let turn = facing.dot(d);
             if turn < 0.999 {
-                // Walking, it must not run into someone on its current line while it turns;
-                // standing, its first step is short and already turns.
-                if me.velocity.length() >= STANDING_SPEED {
-                    let ahead =
-                        *facing_gap.get_or_init(|| self.spacing(model, agents, walls, i, facing));
-                    v = v.min(ahead / model.facing_time_gap);
-                }
+                // A walk goes on the way it faces until it has turned (it turns only on one
+                // foot, at a limited rate), also while it slows to a stop and in its first
+                // steps from standing. So it must not walk into a wall on that line; walking,
+                // not into someone either (a slow or standing one may close on a neighbour as
+                // it turns away: kept from it, crowds jam).
+                let (people, wall) = *facing_gap.get_or_init(|| {
+                    (
+                        self.neighbour_spacing(model, agents, i, facing),
+                        self.wall_spacing(model, agents, walls, i, facing),
+                    )
+                });
+                let ahead = if me.velocity.length() >= WALKING_SPEED {
+                    people.min(wall)
+                } else {
+                    wall
+                };
+                v = v.min(ahead / model.facing_time_gap);
                 v *= turn.max(model.turn_floor);
             }
             v.max(0.0)
@@ -331,6 +421,18 @@ impl Avoidance {
         i: usize,
         direction: Vec2,
     ) -> f32 {
+        self.neighbour_spacing(model, agents, i, direction)
+            .min(self.wall_spacing(model, agents, walls, i, direction))
+    }
+
+    /// [`Avoidance::spacing`] to neighbours only.
+    fn neighbour_spacing(
+        &self,
+        model: &SpeedModel,
+        agents: &[Pedestrian],
+        i: usize,
+        direction: Vec2,
+    ) -> f32 {
         let me = agents[i];
         let cutoff2 = model.cutoff * model.cutoff;
         let left = direction.perp();
@@ -350,14 +452,25 @@ impl Avoidance {
             let closing = (me.velocity - agents[j].velocity).dot(direction).max(0.0);
             spacing = spacing.min(d.length() - l - closing * model.anticipation_s);
         });
+        spacing
+    }
+
+    /// [`Avoidance::spacing`] to walls only.
+    fn wall_spacing(
+        &self,
+        model: &SpeedModel,
+        agents: &[Pedestrian],
+        walls: &Walls,
+        i: usize,
+        direction: Vec2,
+    ) -> f32 {
+        let me = agents[i];
+        let mut spacing = f32::INFINITY;
         let closing = me.velocity.dot(direction).max(0.0);
         for &k in walls.near(me.position) {
-            // Where the walking line (centre and both shoulders) meets the wall, if ahead.
-            let s = walls.segment(k);
-            for offset in [0.0, me.radius, -me.radius] {
-                if let Some(t) = s.ray_hit(me.position + left * offset, direction) {
-                    spacing = spacing.min(t - me.radius - closing * model.anticipation_s);
-                }
+            // How far the body (a disc) walks along the line before it touches the wall.
+            if let Some(t) = walls.segment(k).disc_hit(me.position, direction, me.radius) {
+                spacing = spacing.min(t - closing * model.anticipation_s);
             }
         }
         spacing
@@ -469,6 +582,65 @@ mod tests {
     }
 
     #[test]
+    fn lateral_repulsion_sidesteps_a_walker_exactly_head_on_where_radial_cannot() {
+        // Two walkers on one line towards each other: the radial push is straight back, so
+        // neither turns; the anticipation model's sends each to its own right (opposite sides
+        // of the line), and they pass.
+        let mut agents = [ped(0.0, 0.0, Vec2::X), ped(1.2, 0.0, -Vec2::X)];
+        agents[0].velocity = Vec2::X * 1.2;
+        agents[1].velocity = -Vec2::X * 1.2;
+        let radial = SpeedModel {
+            step_turn: 0.0,
+            ..SpeedModel::default()
+        };
+        let lateral = SpeedModel {
+            repulsion: Repulsion::LATERAL,
+            ..radial
+        };
+        let mut a = Avoidance::default();
+        let mut out = Vec::new();
+        a.wishes(&radial, &agents, &Walls::default(), &mut out);
+        assert!(out[0].direction.y.abs() < 1e-4, "{:?}", out[0]);
+        a.wishes(&lateral, &agents, &Walls::default(), &mut out);
+        // The right of +x is +y (ground (x, y) = Bevy (X, Z), Y up), of −x it is −y.
+        assert!(out[0].direction.y > 0.3, "{:?}", out[0]);
+        assert!(out[1].direction.y < -0.3, "{:?}", out[1]);
+        // Offset a little, each goes away from where the other will be, not by a rule.
+        agents[1].position.y = 0.05;
+        a.wishes(&lateral, &agents, &Walls::default(), &mut out);
+        assert!(out[0].direction.y < -0.3, "{:?}", out[0]);
+        assert!(out[1].direction.y > 0.3, "{:?}", out[1]);
+    }
+
+    #[test]
+    fn lateral_repulsion_ignores_those_behind_and_heeds_those_coming_more() {
+        let lateral = SpeedModel {
+            repulsion: Repulsion::LATERAL,
+            step_turn: 0.0,
+            ..SpeedModel::default()
+        };
+        let turn = |other: Pedestrian| {
+            let mut me = ped(0.0, 0.0, Vec2::X);
+            me.velocity = Vec2::X;
+            let mut out = Vec::new();
+            Avoidance::default().wishes(&lateral, &[me, other], &Walls::default(), &mut out);
+            out[0].direction.y.atan2(out[0].direction.x).abs()
+        };
+        // Close behind (and facing the same way): no turn at all.
+        let mut behind = ped(-0.5, 0.1, Vec2::X);
+        behind.facing = Vec2::X;
+        assert_eq!(turn(behind), 0.0);
+        // Ahead, beside the line, at rest: once facing with it, once against it.
+        let mut with = ped(1.6, 0.15, Vec2::X);
+        with.facing = Vec2::X;
+        let mut against = with;
+        against.facing = -Vec2::X;
+        against.desired = -Vec2::X;
+        let (w, a) = (turn(with), turn(against));
+        assert!(w > 0.05 && a > w * 1.2, "with {w}, against {a}");
+    }
+
+    #[test]
     fn a_wall_ahead_stops_it_and_a_wall_beside_pushes_it_off() {
         let walls = Walls::new(
             vec![
@@ -500,7 +672,7 @@ mod tests {
         );
         let mut next = lcg(5);
         let (mut near, mut checked) = (0, 0);
-        for _ in 0..40 {
+        for _ in 0..80 {
             let agents: Vec<Pedestrian> = (0..40)
                 .map(|_| {
                     let mut p = ped(
@@ -531,7 +703,7 @@ mod tests {
             }
         }
         assert!(
-            near > 300 && checked > 100,
+            near > 600 && checked > 100,
             "{near} near a wall, {checked} moving"
         );
     }

@@ -53,6 +53,46 @@ impl Segment {
         (t >= 0.0 && (0.0..=1.0).contains(&u)).then_some(t)
     }
 
+    /// How far a disc of radius `r` centred at `p` moves in the unit direction `d` before it
+    /// touches the segment, if it does: 0 if it already overlaps it and moves closer to it.
+    /// The exact sweep (the segment's sides and its end caps), so a walker at a shallow angle to
+    /// a wall is given the way it really has, not a shoulder ray's shorter one.
+    pub fn disc_hit(&self, p: Vec2, d: Vec2, r: f32) -> Option<f32> {
+        let c = self.closest_point(p);
+        let to = c - p;
+        if to.length_squared() <= r * r {
+            return (to.dot(d) > 0.0).then_some(0.0);
+        }
+        let mut best: Option<f32> = None;
+        let mut keep = |t: f32| {
+            if t >= 0.0 && best.is_none_or(|b| t < b) {
+                best = Some(t);
+            }
+        };
+        // The side facing the disc, moved towards it by r.
+        let e = self.b - self.a;
+        if e.length_squared() > 1e-12 {
+            let mut n = e.perp().normalize();
+            if n.dot(p - self.a) < 0.0 {
+                n = -n;
+            }
+            let shifted = Segment::new(self.a + n * r, self.b + n * r);
+            if let Some(t) = shifted.ray_hit(p, d) {
+                keep(t);
+            }
+        }
+        // The end caps: the ray against a circle of radius r round each end.
+        for q in [self.a, self.b] {
+            let m = p - q;
+            let b = m.dot(d);
+            let disc = b * b - (m.length_squared() - r * r);
+            if disc >= 0.0 {
+                keep(-b - disc.sqrt());
+            }
+        }
+        best
+    }
+
     /// Whether the segment from `p` to `q` crosses this one (touching counts).
     pub fn intersects(&self, p: Vec2, q: Vec2) -> bool {
         let cross = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp_dot(b - o);
@@ -249,6 +289,31 @@ impl Walls {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_disc_sweeps_to_a_wall_exactly() {
+        let wall = Segment::new(Vec2::new(0.0, 2.0), Vec2::new(10.0, 2.0));
+        let r = 0.17;
+        // Head on from 1 m: it moves 1 - r.
+        let t = wall.disc_hit(Vec2::new(5.0, 1.0), Vec2::Y, r).unwrap();
+        assert!((t - 0.83).abs() < 1e-5, "{t}");
+        // At 21 degrees to the wall from 0.222 m off it: (0.222 - r) / sin 21°.
+        let d = Vec2::from_angle(21f32.to_radians());
+        let t = wall.disc_hit(Vec2::new(2.8, 1.778), d, r).unwrap();
+        let expected = (0.222 - r) / 21f32.to_radians().sin();
+        assert!((t - expected).abs() < 1e-4, "{t} vs {expected}");
+        // Along it, or away from it: never.
+        assert_eq!(wall.disc_hit(Vec2::new(2.0, 1.7), Vec2::X, r), None);
+        assert_eq!(wall.disc_hit(Vec2::new(2.0, 1.7), -Vec2::Y, r), None);
+        // Past its end, the cap: from (11, 1.9) moving -x the disc meets the end (10, 2) when
+        // its centre is r from it.
+        let t = wall.disc_hit(Vec2::new(11.0, 1.9), -Vec2::X, r).unwrap();
+        let expected = 1.0 - (r * r - 0.01f32).sqrt();
+        assert!((t - expected).abs() < 1e-4, "{t} vs {expected}");
+        // Already overlapping: 0 towards it, none away from it.
+        assert_eq!(wall.disc_hit(Vec2::new(5.0, 1.9), Vec2::Y, r), Some(0.0));
+        assert_eq!(wall.disc_hit(Vec2::new(5.0, 1.9), -Vec2::Y, r), None);
+    }
 
     #[test]
     fn closest_points_and_crossings() {

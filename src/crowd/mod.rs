@@ -30,7 +30,9 @@ pub mod soak;
 use bevy::prelude::*;
 use glam::Vec2;
 
-pub use avoidance::{Avoidance, BODY_RADIUS_M, Pedestrian, SpeedModel, Wish, weidmann_ratio};
+pub use avoidance::{
+    Avoidance, BODY_RADIUS_M, Pedestrian, Repulsion, SpeedModel, Wish, weidmann_ratio,
+};
 pub use geometry::{Segment, Walls};
 pub use route::{Destination, Route};
 pub use separation::SEPARATION_RADIUS_M;
@@ -528,7 +530,14 @@ pub fn steer(
             radius: dynamics.radius * walker.scale().max(0.1),
             free_speed: if free > 0.0 { free } else { 1.3 },
             desired,
-            velocity: facing * walker.speed_factor() * free.max(0.0),
+            // A standing walker does not move, whatever its speed factor (which stays where the
+            // wish left it, below the start threshold): the model must see it as standing, or
+            // it keeps the gap along its facing line as a walker would and never starts.
+            velocity: if walker.gait_state() == crate::ecs::GaitState::Standing {
+                Vec2::ZERO
+            } else {
+                facing * walker.speed_factor() * free.max(0.0)
+            },
             facing,
         });
     }

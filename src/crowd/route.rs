@@ -4,6 +4,8 @@
 
 use glam::Vec2;
 
+use super::geometry::Segment;
+
 /// Where an agent is going, in ground coordinates (x, y) = Bevy's (X, Z), metres.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Destination {
@@ -44,28 +46,47 @@ impl Destination {
     }
 }
 
-/// Waypoints walked in order.
+/// Waypoints walked in order. A waypoint is a point or a **gate**: a segment across the way
+/// (a door, a corridor's mouth, a corner's diagonal), any point of which will do. An agent heads
+/// for the nearest point of a gate, as people make for the near side of an opening rather than
+/// its centre, so a crowd keeps its spread through a corridor instead of every agent converging
+/// on one point (which sets walkers against each other head-on in a counterflow).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Route {
-    waypoints: Vec<Vec2>,
+    /// Each waypoint as a segment; a point is a segment of length zero.
+    waypoints: Vec<Segment>,
     next: usize,
-    /// A waypoint counts as reached within this distance (m), or once the agent has passed the
-    /// line through it across the route's direction there.
+    /// A point counts as reached within this distance (m) of it or once the agent has passed
+    /// the line through it across the leg that arrives at it; a gate once the agent has crossed
+    /// its line within this distance of its span (the last waypoint, gate or point, within
+    /// this distance of it).
     pub reach: f32,
 }
 
 impl Route {
-    /// A route through `waypoints`, each reached within `reach` metres (at least 0.1).
+    /// A route through the points `waypoints`, each reached within `reach` metres (at least 0.1).
     pub fn new(waypoints: Vec<Vec2>, reach: f32) -> Route {
+        Route::through(
+            waypoints.into_iter().map(|p| Segment::new(p, p)).collect(),
+            reach,
+        )
+    }
+
+    /// A route through `waypoints`, points or gates (see [`Route`]), each reached within
+    /// `reach` metres (at least 0.1). Waypoints with a non-finite end are left out.
+    pub fn through(waypoints: Vec<Segment>, reach: f32) -> Route {
         Route {
-            waypoints: waypoints.into_iter().filter(|p| p.is_finite()).collect(),
+            waypoints: waypoints
+                .into_iter()
+                .filter(|s| s.a.is_finite() && s.b.is_finite())
+                .collect(),
             next: 0,
             reach: reach.max(0.1),
         }
     }
 
-    /// The waypoints.
-    pub fn waypoints(&self) -> &[Vec2] {
+    /// The waypoints (a point is a segment of length zero).
+    pub fn waypoints(&self) -> &[Segment] {
         &self.waypoints
     }
 
@@ -79,31 +100,50 @@ impl Route {
         self.next >= self.waypoints.len()
     }
 
-    /// The unit direction to the next waypoint from `p`, after advancing past reached ones;
-    /// zero once done.
+    /// The unit direction to the nearest point of the next waypoint from `p`, after advancing
+    /// past reached ones; zero once done.
     pub fn direction(&mut self, p: Vec2) -> Vec2 {
         while let Some(&w) = self.waypoints.get(self.next) {
             let last = self.next + 1 == self.waypoints.len();
-            let reached = p.distance(w) <= self.reach;
-            // Passed: beyond the line through w across the leg that arrives at it (an
-            // intermediate waypoint only; the last must be reached).
-            let from = if self.next == 0 {
-                None
-            } else {
-                Some(self.waypoints[self.next - 1])
-            };
+            let target = w.closest_point(p);
+            // A point within reach; a gate on the way only by crossing it (turning for the
+            // next waypoint short of a door's line would cut into the wall beside it).
+            let gate = w.a != w.b;
+            let reached = (!gate || last) && p.distance(target) <= self.reach;
+            // Passed (an intermediate waypoint only; the last must be reached): beyond the
+            // gate's line, or beyond the line through a point across the leg arriving at it.
             let passed = !last
-                && from.is_some_and(|a| {
-                    let leg = (w - a).normalize_or_zero();
-                    leg != Vec2::ZERO && (p - w).dot(leg) > 0.0
+                && self.next > 0
+                && Route::crossing(self.waypoints[self.next - 1], w).is_some_and(|n| {
+                    // Across a gate only within reach of its span: beside a door is not
+                    // through it.
+                    (p - w.a).dot(n) > 0.0
+                        && (!gate || (p - target).reject_from(n).length() <= self.reach)
                 });
             if reached || passed {
                 self.next += 1;
             } else {
-                return (w - p).normalize_or_zero();
+                return (target - p).normalize_or_zero();
             }
         }
         Vec2::ZERO
+    }
+
+    /// The way across waypoint `w` for a route arriving from `from` (a unit vector): a gate's
+    /// normal turned along the leg, or the leg's direction at a point; `None` when degenerate.
+    fn crossing(from: Segment, w: Segment) -> Option<Vec2> {
+        let centre = |s: Segment| (s.a + s.b) * 0.5;
+        let leg = (centre(w) - centre(from)).normalize_or_zero();
+        if leg == Vec2::ZERO {
+            return None;
+        }
+        let along = w.b - w.a;
+        if along.length_squared() <= 1e-12 {
+            return Some(leg);
+        }
+        let n = along.perp().normalize();
+        let n = if n.dot(leg) < 0.0 { -n } else { n };
+        (n.dot(leg) > 1e-3).then_some(n)
     }
 }
 
@@ -139,6 +179,39 @@ mod tests {
         assert_eq!(r.next_index(), 2);
         r.direction(Vec2::new(21.0, 2.0));
         assert_eq!(r.next_index(), 2, "the last waypoint must be reached");
+    }
+
+    #[test]
+    fn a_gate_is_walked_to_its_nearest_point_and_passed_by_crossing_it() {
+        // A door across x = 5 from y = -1 to 1, then a goal: from off to one side the agent
+        // heads for the door's near end, not its centre; from in front of it, straight across.
+        let door = Segment::new(Vec2::new(5.0, -1.0), Vec2::new(5.0, 1.0));
+        let goal = Segment::new(Vec2::new(10.0, 0.0), Vec2::new(10.0, 0.0));
+        let start = Segment::new(Vec2::new(0.0, 3.0), Vec2::new(0.0, 3.0));
+        let mut r = Route::through(vec![start, door, goal], 0.2);
+        let d = r.direction(Vec2::new(0.0, 3.0));
+        let to_near_end = (Vec2::new(5.0, 1.0) - Vec2::new(0.0, 3.0)).normalize();
+        assert!((d - to_near_end).length() < 1e-5, "{d}");
+        let d = r.direction(Vec2::new(3.0, 0.6));
+        assert!((d - Vec2::X).length() < 1e-5, "{d}");
+        assert_eq!(r.next_index(), 1);
+        // Crossing the door's line anywhere (here 0.9 m from its centre) passes it.
+        r.direction(Vec2::new(5.05, 0.9));
+        assert_eq!(r.next_index(), 2);
+        // Beyond the door's line but a metre past its end is not through it.
+        let mut beside = Route::through(vec![start, door, goal], 0.2);
+        beside.direction(Vec2::new(0.0, 3.0));
+        let d = beside.direction(Vec2::new(5.3, 2.0));
+        assert_eq!(beside.next_index(), 1);
+        assert!(d.y < -0.9, "{d}");
+        // A route with the door the other way round walks the same.
+        let flipped = Segment::new(door.b, door.a);
+        let mut r = Route::through(vec![start, flipped, goal], 0.2);
+        r.direction(Vec2::new(0.0, 3.0));
+        r.direction(Vec2::new(4.9, -0.9));
+        assert_eq!(r.next_index(), 1);
+        r.direction(Vec2::new(5.1, -0.9));
+        assert_eq!(r.next_index(), 2);
     }
 
     #[test]

@@ -86,7 +86,9 @@ impl Outcome {
 /// [`CrowdConfig`] (0 for the other scenarios) and its agents, each with a [`ScenarioAgent`]
 /// and a [`Goal`]. The world needs the [`CrowdPlugin`] and the walk plugin.
 pub fn spawn_scene(world: &mut World, scene: &Scene) {
-    world.insert_resource(CrowdDynamics::with_walls(scene.walls.clone()));
+    let mut dynamics = CrowdDynamics::with_walls(scene.walls.clone());
+    dynamics.model.repulsion = scene.repulsion;
+    world.insert_resource(dynamics);
     world.insert_resource(CrowdConfig {
         agents: scene.plaza_agents,
         seed: scene.seed,

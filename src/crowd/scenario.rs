@@ -16,6 +16,7 @@
 
 use glam::Vec2;
 
+use super::avoidance::{Repulsion, SpeedModel};
 use super::geometry::{self, Segment};
 use super::route::{Destination, Route};
 use crate::age::Sex;
@@ -112,6 +113,8 @@ pub struct ScenarioOptions {
     pub seed: u64,
     /// Ages drawn uniformly from this range instead of the scenario's own.
     pub ages: Option<(f32, f32)>,
+    /// How neighbours turn the agents (the default's [`SpeedModel::default`]'s).
+    pub repulsion: Option<Repulsion>,
 }
 
 impl Default for ScenarioOptions {
@@ -122,6 +125,7 @@ impl Default for ScenarioOptions {
             seconds: None,
             seed: 1,
             ages: None,
+            repulsion: None,
         }
     }
 }
@@ -187,6 +191,8 @@ pub struct Scene {
     pub density: Option<f32>,
     /// The seed.
     pub seed: u64,
+    /// How neighbours turn the agents.
+    pub repulsion: Repulsion,
 }
 
 struct Rng(u64);
@@ -199,6 +205,21 @@ impl Rng {
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
     }
+}
+
+/// How far a gate's ends stay from the walls beside it (m): a body's radius and a margin.
+const GATE_INSET_M: f32 = 0.3;
+
+/// A route's waypoint from `a` to `b` (a point when they are equal).
+fn gate(a: Vec2, b: Vec2) -> Segment {
+    Segment::new(a, b)
+}
+
+/// A gate across an opening at `x` from `y = −half_width` to `half_width` (m), short of its
+/// walls by [`GATE_INSET_M`].
+fn across(x: f32, half_width: f32) -> Segment {
+    let h = (half_width - GATE_INSET_M).max(0.0);
+    Segment::new(Vec2::new(x, -h), Vec2::new(x, h))
 }
 
 fn heading_of(d: Vec2) -> f32 {
@@ -319,6 +340,7 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
         seconds: 0.0,
         density: None,
         seed: options.seed,
+        repulsion: options.repulsion.unwrap_or(SpeedModel::default().repulsion),
     };
     match kind {
         ScenarioKind::Rimea1 => {
@@ -422,12 +444,20 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                     heading: heading_of(Vec2::X),
                     age: age_of(35.0, &mut rng),
                     sex: None,
-                    destination: Destination::Route(Route::new(
+                    // Gates: the corner's diagonal and the far end's width, each short of
+                    // the walls by a body and a margin; then a point beyond.
+                    destination: Destination::Route(Route::through(
                         vec![
-                            p,
-                            Vec2::new(11.0, 1.0),
-                            Vec2::new(11.0, 11.0),
-                            Vec2::new(11.0, 16.0),
+                            gate(p, p),
+                            gate(
+                                Vec2::new(10.0 + GATE_INSET_M, 2.0 - GATE_INSET_M),
+                                Vec2::new(12.0 - GATE_INSET_M, GATE_INSET_M),
+                            ),
+                            gate(
+                                Vec2::new(10.0 + GATE_INSET_M, 11.0),
+                                Vec2::new(12.0 - GATE_INSET_M, 11.0),
+                            ),
+                            gate(Vec2::new(11.0, 16.0), Vec2::new(11.0, 16.0)),
                         ],
                         0.8,
                     )),
@@ -509,12 +539,15 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                         heading: heading_of(Vec2::new(dir, 0.0)),
                         age: age_of(35.0, &mut rng),
                         sex: None,
-                        destination: Destination::Route(Route::new(
+                        // The corridor's mouths as gates across its width (short of the
+                        // walls by a body and a margin): each agent keeps to its side of the
+                        // corridor rather than aiming at the middle of it.
+                        destination: Destination::Route(Route::through(
                             vec![
-                                p,
-                                Vec2::new(entry - dir * 0.5, 0.0),
-                                Vec2::new(exit + dir * 0.5, 0.0),
-                                goal,
+                                gate(p, p),
+                                across(entry - dir * 0.5, 1.0),
+                                across(exit + dir * 0.5, 1.0),
+                                gate(goal, goal),
                             ],
                             0.6,
                         )),
@@ -552,8 +585,15 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                     heading: heading_of((Vec2::ZERO - p).normalize_or(Vec2::X)),
                     age: age_of(35.0, &mut rng),
                     sex: None,
-                    destination: Destination::Route(Route::new(
-                        vec![p, Vec2::new(-0.4, 0.0), Vec2::new(1.0, 0.0), goal],
+                    // The door as a gate across its width, short of its posts by a body and
+                    // a margin, and one as wide just beyond it.
+                    destination: Destination::Route(Route::through(
+                        vec![
+                            gate(p, p),
+                            across(-0.4, 0.5),
+                            across(1.0, 0.5),
+                            gate(goal, goal),
+                        ],
                         0.5,
                     )),
                     phase: rng.next(),

@@ -129,11 +129,11 @@ pub const SPEED_FACTOR_RANGE: (f32, f32) = (0.0, 1.5);
 /// Below this wanted speed (m/s) a walker stops and stands on both feet: no gait holds a walk
 /// much slower (healthy walking has been recorded down to 0.14–0.28 m/s; most norms start at
 /// 0.6 m/s).
-pub const STOP_SPEED_MPS: f32 = 0.25;
+pub const STOP_SPEED_MPS: f32 = 0.2;
 
 /// A standing walker starts again above this wanted speed (m/s), a little above
 /// [`STOP_SPEED_MPS`] so that it does not start and stop by turns.
-pub const START_SPEED_MPS: f32 = 0.35;
+pub const START_SPEED_MPS: f32 = 0.3;
 
 /// How fast the gait follows a change of the wanted speed: the time constant of the smoothing
 /// (s), about a step.

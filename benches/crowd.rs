@@ -6,7 +6,9 @@
 //!
 //! - `crowd_steer/speed_model/N`: index the agents and compute every wish;
 //! - `crowd_steer/separation/N`: the former rule (grid, separation, look-ahead, tempo cut);
-//! - `crowd_steer/speed_model_dense/N`: the model at 2 persons/m², the ring's middle density.
+//! - `crowd_steer/speed_model_dense/N`: the model at 2 persons/m², the ring's middle density;
+//! - `crowd_steer/speed_model_avm/N`, `crowd_steer/speed_model_avm_dense/N`: the same with the
+//!   anticipation velocity model's repulsion (`Repulsion::LATERAL`).
 //!
 //! Run with `cargo bench --bench crowd`.
 
@@ -19,7 +21,8 @@ use std::time::Duration;
 
 use agewalk::crowd::separation::SeparationRule;
 use agewalk::crowd::{
-    Avoidance, BODY_RADIUS_M, CrowdConfig, Pedestrian, SpeedModel, Walls, plaza_obstacles,
+    Avoidance, BODY_RADIUS_M, CrowdConfig, Pedestrian, Repulsion, SpeedModel, Walls,
+    plaza_obstacles,
 };
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::Vec2;
@@ -83,6 +86,22 @@ fn steering(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("speed_model_dense", n), &n, |b, _| {
             b.iter(|| {
                 avoidance.wishes(&model, &dense, &Walls::default(), &mut wishes);
+                wishes.len()
+            });
+        });
+        let avm = SpeedModel {
+            repulsion: Repulsion::LATERAL,
+            ..model
+        };
+        group.bench_with_input(BenchmarkId::new("speed_model_avm", n), &n, |b, _| {
+            b.iter(|| {
+                avoidance.wishes(&avm, &peds, &benches, &mut wishes);
+                wishes.len()
+            });
+        });
+        group.bench_with_input(BenchmarkId::new("speed_model_avm_dense", n), &n, |b, _| {
+            b.iter(|| {
+                avoidance.wishes(&avm, &dense, &Walls::default(), &mut wishes);
                 wishes.len()
             });
         });

@@ -369,7 +369,7 @@ impl Avoidance {
                 let (people, wall) = *facing_gap.get_or_init(|| {
                     (
                         self.neighbour_spacing(model, agents, i, facing),
-                        self.wall_spacing(model, agents, walls, i, facing),
+                        Avoidance::wall_spacing(model, &me, walls, facing),
                     )
                 });
                 let ahead = if me.velocity.length() >= WALKING_SPEED {
@@ -422,7 +422,7 @@ impl Avoidance {
         direction: Vec2,
     ) -> f32 {
         self.neighbour_spacing(model, agents, i, direction)
-            .min(self.wall_spacing(model, agents, walls, i, direction))
+            .min(Avoidance::wall_spacing(model, &agents[i], walls, direction))
     }
 
     /// [`Avoidance::spacing`] to neighbours only.
@@ -455,16 +455,8 @@ impl Avoidance {
         spacing
     }
 
-    /// [`Avoidance::spacing`] to walls only.
-    fn wall_spacing(
-        &self,
-        model: &SpeedModel,
-        agents: &[Pedestrian],
-        walls: &Walls,
-        i: usize,
-        direction: Vec2,
-    ) -> f32 {
-        let me = agents[i];
+    /// [`Avoidance::spacing`] to walls only (needs no index).
+    fn wall_spacing(model: &SpeedModel, me: &Pedestrian, walls: &Walls, direction: Vec2) -> f32 {
         let mut spacing = f32::INFINITY;
         let closing = me.velocity.dot(direction).max(0.0);
         for &k in walls.near(me.position) {
@@ -706,6 +698,47 @@ mod tests {
             near > 600 && checked > 100,
             "{near} near a wall, {checked} moving"
         );
+    }
+
+    #[test]
+    fn a_wall_on_the_facing_line_holds_any_turning_agent_a_neighbour_only_a_walker() {
+        // Facing +x with the wall (or a neighbour) 5 cm beyond its body, wanting +y: the walk
+        // would go on along +x while it turns, so a wall there holds it at any speed, standing
+        // included; a neighbour there holds a walker (0.5 m/s) but not a slow one (0.2 m/s).
+        let model = SpeedModel {
+            step_turn: 0.0,
+            ..SpeedModel::default()
+        };
+        let wall = Walls::new(
+            vec![Segment::new(Vec2::new(0.22, -3.0), Vec2::new(0.22, 3.0))],
+            model.cutoff,
+        );
+        let speed = |speed_now: f32, walls: &Walls, neighbour: bool| {
+            let mut me = ped(0.0, 0.0, Vec2::Y);
+            me.facing = Vec2::X;
+            me.velocity = Vec2::X * speed_now;
+            let mut agents = vec![me];
+            if neighbour {
+                let mut other = ped(0.39, 0.0, Vec2::ZERO);
+                other.desired = Vec2::ZERO;
+                agents.push(other);
+            }
+            let mut out = Vec::new();
+            Avoidance::default().wishes(&model, &agents, walls, &mut out);
+            out[0].speed
+        };
+        // Held: below any walking speed (standing, the 5 cm over the facing time gap and the
+        // turn's floor leave 0.035 m/s; moving, the closing speed leaves nothing).
+        for v in [0.0, 0.2, 0.5] {
+            let held = speed(v, &wall, false);
+            assert!(held < 0.05, "wall ahead, at {v} m/s: {held}");
+        }
+        assert!(speed(0.5, &Walls::default(), true) < 0.15);
+        let slow = speed(0.2, &Walls::default(), true);
+        assert!(slow > 0.3, "{slow}");
+        // Nothing on the line: it turns away at the turn's floor of its free speed.
+        let free = speed(0.2, &Walls::default(), false);
+        assert!((free - 1.3 * model.turn_floor).abs() < 1e-4, "{free}");
     }
 
     #[test]

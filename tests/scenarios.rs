@@ -49,9 +49,9 @@ fn rimea1_one_agent_walks_the_corridor_in_the_time_its_free_speed_says() {
 #[test]
 fn ring_speed_falls_with_density_and_follows_weidmann() {
     // The fundamental diagram holds within 15 % of Weidmann at 0.5 and 1 persons/m² (feet
-    // planted); at 2 /m² it held on three seeds of three in 50 s runs, but the crowd walks stop
-    // and go and the ratio moves by tens of per cent between seeds, so it is checked only to
-    // fall; at 3 /m² and above the crowd jams: docs/CROWD.md.
+    // planted); at 2 /m² it held on two seeds of three in 50 s runs (the third 16 % under):
+    // the crowd walks stop and go and the ratio moves by tens of per cent between seeds, so it
+    // is checked only to fall; at 3 /m² and above the crowd jams: docs/CROWD.md.
     let mut ratios = Vec::new();
     for density in [0.5, 1.0, 2.0] {
         let (_, report) = walk(
@@ -69,6 +69,26 @@ fn ring_speed_falls_with_density_and_follows_weidmann() {
         ratios.push(figure(&report, "speed ratio"));
     }
     assert!(ratios.windows(2).all(|w| w[1] < w[0]), "{ratios:?}");
+}
+
+#[test]
+fn the_jammed_ring_drags_no_landing_foot_in_its_first_seconds() {
+    // At 4 /m² agents spawned in mid-stride slow at once to about 0.24 m/s and turn as they
+    // jam. Turned in the last part of a slow swing (about a planted foot 27 cm away, at
+    // 2 rad/s), a landing foot already within a centimetre of the floor was dragged up to
+    // 14 mm a frame: 6.7 mm/frame by the plant check at seed 1, 1.3 s in. A walker no longer
+    // turns while the other foot comes down. Measured from the world joints.
+    let (_, report) = walk(
+        ScenarioKind::Ring,
+        ScenarioOptions {
+            density: Some(4.0),
+            seconds: Some(2.5),
+            ..ScenarioOptions::default()
+        },
+        0,
+    );
+    let slide = figure(&report, "worst planted-foot slide");
+    assert!(slide <= 0.5, "{slide} mm a frame");
 }
 
 #[test]

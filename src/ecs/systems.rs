@@ -226,6 +226,10 @@ fn bound_clip<'a>(clips: &'a Assets<BaseClip>, w: &Walker) -> Option<&'a BaseCli
     w.clip.and_then(|k| clips.get(k.id))
 }
 
+/// How far through the other foot's swing (0 at lift-off, 1 at touch-down) a walker may turn
+/// on its planted foot: in the last part the swinging foot is coming down.
+const TURN_UNTIL_SWING: f32 = 0.93;
+
 /// Advances each agent's clock: the time step (capped, so a hitch slows rather than teleports),
 /// the parameter blend, the turn towards the desired heading and the gait phase.
 pub fn advance_phase(
@@ -259,11 +263,18 @@ pub fn advance_phase(
             && let Some(desired) = steer.desired_heading
         {
             let at = base.generator.deformer.base_phase(&w.prepared, w.phase);
-            let single = cycle.support_at(Side::Left, at).is_some()
-                != cycle.support_at(Side::Right, at).is_some();
+            let down = Side::BOTH.map(|side| cycle.support_at(side, at).is_some());
+            let single = down[0] != down[1];
+            // Not while the swinging foot comes down: the turn swings it about the planted
+            // one (at 2 rad/s, 9 mm a frame at 27 cm), and in a slow stride it is already
+            // within a centimetre of the floor then, so it would be dragged as it lands.
+            let swinging = if down[0] { Side::Right } else { Side::Left };
+            let landing = cycle
+                .swing_progress(swinging, at)
+                .is_some_and(|p| p > TURN_UNTIL_SWING);
             // Stopping, standing or starting, the swinging foot is being brought down beside
             // the other (the stand blend): both are on the ground, so no turn.
-            if single && w.stand_blend <= 0.0 {
+            if single && !landing && w.stand_blend <= 0.0 {
                 let turn = wrap_angle(desired - w.heading);
                 let max = steer.turn_rate.max(0.0) * dt;
                 w.heading = wrap_angle(w.heading + turn.clamp(-max, max));

@@ -23,6 +23,11 @@ impl Segment {
         Segment { a, b }
     }
 
+    /// The segment of length zero at `p` (a route's point waypoint).
+    pub fn point(p: Vec2) -> Segment {
+        Segment { a: p, b: p }
+    }
+
     /// The point of the segment closest to `p`.
     pub fn closest_point(&self, p: Vec2) -> Vec2 {
         let ab = self.b - self.a;

@@ -66,10 +66,7 @@ pub struct Route {
 impl Route {
     /// A route through the points `waypoints`, each reached within `reach` metres (at least 0.1).
     pub fn new(waypoints: Vec<Vec2>, reach: f32) -> Route {
-        Route::through(
-            waypoints.into_iter().map(|p| Segment::new(p, p)).collect(),
-            reach,
-        )
+        Route::through(waypoints.into_iter().map(Segment::point).collect(), reach)
     }
 
     /// A route through `waypoints`, points or gates (see [`Route`]), each reached within
@@ -186,8 +183,8 @@ mod tests {
         // A door across x = 5 from y = -1 to 1, then a goal: from off to one side the agent
         // heads for the door's near end, not its centre; from in front of it, straight across.
         let door = Segment::new(Vec2::new(5.0, -1.0), Vec2::new(5.0, 1.0));
-        let goal = Segment::new(Vec2::new(10.0, 0.0), Vec2::new(10.0, 0.0));
-        let start = Segment::new(Vec2::new(0.0, 3.0), Vec2::new(0.0, 3.0));
+        let goal = Segment::point(Vec2::new(10.0, 0.0));
+        let start = Segment::point(Vec2::new(0.0, 3.0));
         let mut r = Route::through(vec![start, door, goal], 0.2);
         let d = r.direction(Vec2::new(0.0, 3.0));
         let to_near_end = (Vec2::new(5.0, 1.0) - Vec2::new(0.0, 3.0)).normalize();

@@ -210,11 +210,6 @@ impl Rng {
 /// How far a gate's ends stay from the walls beside it (m): a body's radius and a margin.
 const GATE_INSET_M: f32 = 0.3;
 
-/// A route's waypoint from `a` to `b` (a point when they are equal).
-fn gate(a: Vec2, b: Vec2) -> Segment {
-    Segment::new(a, b)
-}
-
 /// A gate across an opening at `x` from `y = −half_width` to `half_width` (m), short of its
 /// walls by [`GATE_INSET_M`].
 fn across(x: f32, half_width: f32) -> Segment {
@@ -448,16 +443,16 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                     // the walls by a body and a margin; then a point beyond.
                     destination: Destination::Route(Route::through(
                         vec![
-                            gate(p, p),
-                            gate(
+                            Segment::point(p),
+                            Segment::new(
                                 Vec2::new(10.0 + GATE_INSET_M, 2.0 - GATE_INSET_M),
                                 Vec2::new(12.0 - GATE_INSET_M, GATE_INSET_M),
                             ),
-                            gate(
+                            Segment::new(
                                 Vec2::new(10.0 + GATE_INSET_M, 11.0),
                                 Vec2::new(12.0 - GATE_INSET_M, 11.0),
                             ),
-                            gate(Vec2::new(11.0, 16.0), Vec2::new(11.0, 16.0)),
+                            Segment::point(Vec2::new(11.0, 16.0)),
                         ],
                         0.8,
                     )),
@@ -544,10 +539,10 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                         // corridor rather than aiming at the middle of it.
                         destination: Destination::Route(Route::through(
                             vec![
-                                gate(p, p),
+                                Segment::point(p),
                                 across(entry - dir * 0.5, 1.0),
                                 across(exit + dir * 0.5, 1.0),
-                                gate(goal, goal),
+                                Segment::point(goal),
                             ],
                             0.6,
                         )),
@@ -589,10 +584,10 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                     // a margin, and one as wide just beyond it.
                     destination: Destination::Route(Route::through(
                         vec![
-                            gate(p, p),
+                            Segment::point(p),
                             across(-0.4, 0.5),
                             across(1.0, 0.5),
-                            gate(goal, goal),
+                            Segment::point(goal),
                         ],
                         0.5,
                     )),

@@ -263,18 +263,18 @@ pub fn advance_phase(
             && let Some(desired) = steer.desired_heading
         {
             let at = base.generator.deformer.base_phase(&w.prepared, w.phase);
-            let down = Side::BOTH.map(|side| cycle.support_at(side, at).is_some());
-            let single = down[0] != down[1];
-            // Not while the swinging foot comes down: the turn swings it about the planted
-            // one (at 2 rad/s, 9 mm a frame at 27 cm), and in a slow stride it is already
-            // within a centimetre of the floor then, so it would be dragged as it lands.
-            let swinging = if down[0] { Side::Right } else { Side::Left };
-            let landing = cycle
-                .swing_progress(swinging, at)
-                .is_some_and(|p| p > TURN_UNTIL_SWING);
+            // In single support, and not while the swinging foot comes down: the turn swings
+            // it about the planted one (at 2 rad/s, 9 mm a frame at 27 cm), and in a slow
+            // stride it is already within a centimetre of the floor then, so it would be
+            // dragged as it lands.
+            let may_turn = swinging_foot(cycle, at).is_some_and(|side| {
+                cycle
+                    .swing_progress(side, at)
+                    .is_none_or(|p| p <= TURN_UNTIL_SWING)
+            });
             // Stopping, standing or starting, the swinging foot is being brought down beside
             // the other (the stand blend): both are on the ground, so no turn.
-            if single && !landing && w.stand_blend <= 0.0 {
+            if may_turn && w.stand_blend <= 0.0 {
                 let turn = wrap_angle(desired - w.heading);
                 let max = steer.turn_rate.max(0.0) * dt;
                 w.heading = wrap_angle(w.heading + turn.clamp(-max, max));
@@ -400,6 +400,16 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
     })
 }
 
+/// The foot that swings at `phase` while the other is planted; `None` in double support (or
+/// with neither foot down).
+fn swinging_foot(cycle: &GaitCycle, phase: f32) -> Option<Side> {
+    match Side::BOTH.map(|side| cycle.support_at(side, phase).is_some()) {
+        [true, false] => Some(Side::Right),
+        [false, true] => Some(Side::Left),
+        _ => None,
+    }
+}
+
 /// The legs' swing factor moved towards `stride` while one foot is planted and the other
 /// swings, along a smoothstep over the rest of that swing (so that it gets there by touch-down
 /// and the swinging foot's motion stays smooth); in double support it is kept, so that the
@@ -409,14 +419,9 @@ fn follow_stride(w: &mut Walker, cycle: &GaitCycle, phase: f32, stride: f32) {
         w.leg_scale = stride;
         return;
     }
-    let down = Side::BOTH.map(|side| cycle.support_at(side, phase).is_some());
-    let swinging = match down {
-        [true, false] => Side::Right,
-        [false, true] => Side::Left,
-        _ => {
-            w.swing_seen = 0.0;
-            return;
-        }
+    let Some(swinging) = swinging_foot(cycle, phase) else {
+        w.swing_seen = 0.0;
+        return;
     };
     let k = match cycle.swing_progress(swinging, phase) {
         Some(p) => {

@@ -242,3 +242,182 @@ fn a_stop_from_full_speed_keeps_both_feet_planted_and_in_reach() {
         report.worst_slide_m * 1e3
     );
 }
+
+/// The facing (radians about +Y, 0 along +Z) of a walker's feet in its output joints: the mean
+/// direction from each heel point to its ball (the feet's toe-out cancels).
+fn feet_facing(app: &App, e: Entity) -> f32 {
+    let pose = app.world().get::<WalkerPose>(e).unwrap();
+    let p = agewalk::ecs::feet::foot_points(shipped(), pose, 1.0);
+    let d = (p[1] - p[0]).normalize() + (p[3] - p[2]).normalize();
+    d.x.atan2(d.z)
+}
+
+fn wrap(a: f32) -> f32 {
+    (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
+}
+
+/// Walks 2 s, then is slowed to a stop; once it stands, `after_standing(app, e, frames
+/// standing so far, frame)` steers it. Returns the plant check's report, the states seen and
+/// the pelvis trail.
+fn stand_then(
+    frames: usize,
+    mut after_standing: impl FnMut(&mut App, Entity, usize),
+) -> (
+    agewalk::gait::PlantReport,
+    Vec<GaitState>,
+    Vec<Vec3>,
+    App,
+    Entity,
+) {
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let e = app
+        .world_mut()
+        .spawn((AgeWalk::from_age(70.0), Transform::default()))
+        .id();
+    let pelvis = shipped().cycle().joints().pelvis;
+    let (mut states, mut trail) = (Vec::new(), Vec::new());
+    let mut since: Option<usize> = None;
+    let report = common::run_watching_feet(&mut app, frames, |app, f| {
+        let w = app.world().get::<Walker>(e).unwrap();
+        states.push(w.gait_state());
+        if since.is_none() && w.gait_state() == GaitState::Standing {
+            since = Some(f);
+        }
+        if f >= 10 {
+            trail.push(app.world().get::<WalkerPose>(e).unwrap().world.positions[pelvis]);
+        }
+        if f == 200 {
+            app.world_mut()
+                .get_mut::<WalkSteering>(e)
+                .unwrap()
+                .speed_factor = 0.0;
+        }
+        if let Some(s) = since {
+            after_standing(app, e, f - s);
+        }
+    });
+    (report, states, trail, app, e)
+}
+
+/// A standing walker asked to face another way (and not to walk) turns on the spot by stepping:
+/// measured from its output joints, its feet end up facing the new way, its ground point stays
+/// within a step of where it stood, both feet step, and its planted feet hold (the independent
+/// check; before the lock carried a foot's pitch onto the floor across its heel-to-ball switch,
+/// 0.8 mm a frame at each step of a turn on the spot). Without the step turn it stands on,
+/// facing the old way.
+#[test]
+fn a_standing_walker_turns_on_the_spot_by_stepping() {
+    let want = 2.5f32;
+    let mut at_stand: Option<(Vec3, f32)> = None;
+    let mut steps = Steps::default();
+    let (report, states, trail, app, e) = stand_then(900, |app, e, standing| {
+        if standing == 30 {
+            let g = app.world().get::<Transform>(e).unwrap().translation;
+            at_stand = Some((g, feet_facing(app, e)));
+            app.world_mut()
+                .get_mut::<WalkSteering>(e)
+                .unwrap()
+                .desired_heading = Some(want);
+        }
+        if standing >= 30 {
+            steps.observe(standing as f32 * DT, heels(app, e));
+        }
+    });
+    let (stood_at, facing_before) = at_stand.expect("the walker stood");
+    let moved = Vec2::new(
+        app.world().get::<Transform>(e).unwrap().translation.x - stood_at.x,
+        app.world().get::<Transform>(e).unwrap().translation.z - stood_at.z,
+    )
+    .length();
+    let facing = feet_facing(&app, e);
+    let feet: Vec<usize> = steps.touchdowns.iter().map(|t| t.1).collect();
+    println!(
+        "turn on the spot: feet facing {facing_before:.3} -> {facing:.3} rad (asked {want}); moved {moved:.3} m; touch-downs {feet:?}; {report:?}"
+    );
+    assert!(
+        wrap(facing_before).abs() < 0.2,
+        "it stood facing {facing_before}"
+    );
+    assert!(
+        wrap(facing - want).abs() < 0.2,
+        "its feet face {facing:.3} rad, not {want}"
+    );
+    assert!(states.contains(&GaitState::Turning));
+    assert_eq!(*states.last().unwrap(), GaitState::Standing);
+    assert!(moved < 0.25, "it moved {moved:.3} m turning on the spot");
+    assert!(
+        feet.contains(&0) && feet.contains(&1) && feet.len() >= 3,
+        "steps: {feet:?}"
+    );
+    assert!(
+        report.worst_slide_m <= SLIDE_BOUND_M,
+        "a planted foot slid {:.3} mm",
+        report.worst_slide_m * 1e3
+    );
+    let jump = max_second_difference(&trail);
+    // The turn about the planted foot is smooth over the ground; the body's height is not
+    // yet (steps on the spot land the foot pointing down: see docs/CROWD.md), so the bound
+    // holds the horizontal path and the vertical is reported.
+    let flat: Vec<Vec3> = trail.iter().map(|p| Vec3::new(p.x, 0.0, p.z)).collect();
+    let across = max_second_difference(&flat);
+    println!(
+        "pelvis second difference {:.2} mm over the ground, {:.2} mm in all",
+        across * 1e3,
+        jump * 1e3
+    );
+    assert!(
+        across <= JUMP_BOUND_M,
+        "pelvis second difference over the ground {:.2} mm",
+        across * 1e3
+    );
+}
+
+/// A turn on the spot called off in mid-step (the wanted heading back to where the walker
+/// faces, as a crowd's model may swing it) comes to a stand on both feet: the cadence comes to
+/// rest only once both are down. Measured from the output joints: whenever it has stood a
+/// third of a second, both heels are on the floor. (When a stop let the cadence fall in single
+/// support whenever it had not reached full cadence, it stood on one foot, the other 7 cm in
+/// the air.)
+#[test]
+fn a_turn_on_the_spot_called_off_in_mid_step_stands_on_both_feet() {
+    let (mut standing_run, mut checked, mut worst) = (0usize, 0usize, 0.0f32);
+    let (report, states, _, _, _) = stand_then(2400, |app, e, standing| {
+        // From a stand, every 3 s: ask to face 1.2 rad away, then 0.75 s later to face where
+        // it faces now (mid-step by then).
+        let k = standing % 180;
+        let heading = app.world().get::<Walker>(e).unwrap().heading();
+        if standing >= 30 && (k == 0 || k == 45) {
+            app.world_mut()
+                .get_mut::<WalkSteering>(e)
+                .unwrap()
+                .desired_heading = Some(if k == 0 { heading + 1.2 } else { heading });
+        }
+        let w = app.world().get::<Walker>(e).unwrap();
+        standing_run = if w.gait_state() == GaitState::Standing {
+            standing_run + 1
+        } else {
+            0
+        };
+        if standing_run > 20 {
+            let [l, r] = heels(app, e);
+            worst = worst.max(l.y.max(r.y));
+            checked += 1;
+        }
+    });
+    let turns = states
+        .windows(2)
+        .filter(|w| w[0] != GaitState::Turning && w[1] == GaitState::Turning)
+        .count();
+    println!(
+        "{turns} turns begun; {checked} standing frames checked, highest heel {:.1} mm; {report:?}",
+        worst * 1e3
+    );
+    assert!(turns >= 8, "{turns} turns on the spot begun");
+    assert!(checked > 200, "{checked} standing frames");
+    assert!(worst < 0.02, "a heel {:.1} mm up standing", worst * 1e3);
+    assert!(
+        report.worst_slide_m <= SLIDE_BOUND_M,
+        "a planted foot slid {:.3} mm",
+        report.worst_slide_m * 1e3
+    );
+}

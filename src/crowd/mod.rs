@@ -530,10 +530,14 @@ pub fn steer(
             radius: dynamics.radius * walker.scale().max(0.1),
             free_speed: if free > 0.0 { free } else { 1.3 },
             desired,
-            // A standing walker does not move, whatever its speed factor (which stays where the
-            // wish left it, below the start threshold): the model must see it as standing, or
-            // it keeps the gap along its facing line as a walker would and never starts.
-            velocity: if walker.gait_state() == crate::ecs::GaitState::Standing {
+            // A standing walker (or one stepping on the spot to turn) does not move, whatever
+            // its speed factor (which stays where the wish left it, below the start
+            // threshold): the model must see it as standing, or it keeps the gap along its
+            // facing line as a walker would and never starts.
+            velocity: if matches!(
+                walker.gait_state(),
+                crate::ecs::GaitState::Standing | crate::ecs::GaitState::Turning
+            ) {
                 Vec2::ZERO
             } else {
                 facing * walker.speed_factor() * free.max(0.0)

@@ -135,6 +135,30 @@ pub const STOP_SPEED_MPS: f32 = 0.2;
 /// [`STOP_SPEED_MPS`] so that it does not start and stop by turns.
 pub const START_SPEED_MPS: f32 = 0.3;
 
+/// A walker that is not walking (stopping or standing) and must face more than this far
+/// (radians, about 29°) from where it faces turns on the spot: [`GaitState::Turning`].
+pub const TURN_ON_SPOT_ABOVE_RAD: f32 = 0.5;
+
+/// A walker turns on the spot once the wanted heading has been that far away this long (s):
+/// a heading that a crowd's model swings to and fro from frame to frame is not followed by a
+/// step.
+pub const TURN_ON_SPOT_AFTER_S: f32 = 0.25;
+
+/// A walker turning on the spot stops turning within this of the heading it wants (radians,
+/// about 6°).
+pub const TURN_ON_SPOT_WITHIN_RAD: f32 = 0.1;
+
+/// A standing walker asked to walk off more than this far (radians, about 57°) from where it
+/// faces turns on the spot first, and walks off once it faces within
+/// [`WALK_OFF_WITHIN_RAD`]: people turn to face their way before the first step.
+pub const WALK_OFF_ABOVE_RAD: f32 = 1.0;
+
+/// See [`WALK_OFF_ABOVE_RAD`] (radians, about 34°).
+pub const WALK_OFF_WITHIN_RAD: f32 = 0.6;
+
+/// The cadence of stepping on the spot, as a fraction of the age's walking cadence.
+pub const TURN_ON_SPOT_CADENCE: f32 = 0.75;
+
 /// How fast the gait follows a change of the wanted speed: the time constant of the smoothing
 /// (s), about a step.
 pub const SPEED_RESPONSE_S: f32 = 0.4;
@@ -155,6 +179,14 @@ pub enum GaitState {
     /// Starting again from standing: the steps growing and the cadence rising over the first
     /// steps.
     Starting,
+    /// Stepping on the spot to turn (a step turn): no stride, the feet lifted in turn at
+    /// [`TURN_ON_SPOT_CADENCE`], the body turning about the planted foot while the other
+    /// swings. Entered from stopping or standing when the wanted heading is more than
+    /// [`TURN_ON_SPOT_ABOVE_RAD`] away (or, asked to walk, more than [`WALK_OFF_ABOVE_RAD`]);
+    /// left for starting once the walker faces within [`WALK_OFF_WITHIN_RAD`] of its way and is
+    /// asked to walk, or for stopping once it faces within [`TURN_ON_SPOT_WITHIN_RAD`]. It does
+    /// not travel: a crowd's model sees it standing.
+    Turning,
 }
 
 /// What steering asks of an agent (written by the user's or the crowd's steering systems, read
@@ -294,6 +326,16 @@ pub struct Walker {
     pub(crate) gait: GaitState,
     /// The stop/start ramp on the cadence (1 walking, 0 standing).
     pub(crate) gait_ramp: f32,
+    /// Stopping: the cadence has begun to come to rest (it begins only with both feet down,
+    /// then goes on).
+    pub(crate) ramp_falling: bool,
+    /// How long (s) the wanted heading has been far enough away to turn on the spot for.
+    pub(crate) turn_wanted_s: f32,
+    /// Turning on the spot: the feet landed since the walker faced its way (it squares up
+    /// both feet before it stops).
+    pub(crate) turn_steps: u8,
+    /// Both feet were down at the phase shown last frame.
+    pub(crate) last_both: bool,
     /// How far the legs are in the standing pose (0 walking, 1 standing): the stride shrinks to
     /// nothing over the last steps, so the feet come to stand side by side.
     pub(crate) stand_blend: f32,
@@ -344,6 +386,10 @@ impl Default for Walker {
             gait_factor: 1.0,
             gait: GaitState::Walking,
             gait_ramp: 1.0,
+            ramp_falling: false,
+            turn_wanted_s: 0.0,
+            turn_steps: 0,
+            last_both: true,
             stand_blend: 0.0,
             flat_feet: 0.0,
             free_speed: 0.0,

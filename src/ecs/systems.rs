@@ -12,7 +12,9 @@ use glam::Quat;
 use super::asset::BaseClip;
 use super::components::{
     AgeWalk, ClipKey, GaitState, SPEED_FACTOR_RANGE, SPEED_RESPONSE_S, START_SPEED_MPS,
-    STOP_SPEED_MPS, Stature, WalkClip, WalkMode, WalkSteering, Walker, WalkerPose,
+    STOP_SPEED_MPS, Stature, TURN_ON_SPOT_ABOVE_RAD, TURN_ON_SPOT_AFTER_S, TURN_ON_SPOT_CADENCE,
+    TURN_ON_SPOT_WITHIN_RAD, WALK_OFF_ABOVE_RAD, WALK_OFF_WITHIN_RAD, WalkClip, WalkMode,
+    WalkSteering, Walker, WalkerPose,
 };
 use super::plugin::{AgeWalkSettings, ClipLoadStatus, ClipRevisions, SharedClip};
 use crate::age::stature::{SCALE_RANGE, froude_tempo, stature_m};
@@ -273,8 +275,11 @@ pub fn advance_phase(
                     .is_none_or(|p| p <= TURN_UNTIL_SWING)
             });
             // Stopping, standing or starting, the swinging foot is being brought down beside
-            // the other (the stand blend): both are on the ground, so no turn.
-            if may_turn && w.stand_blend <= 0.0 {
+            // the other (the stand blend): both are on the ground, so no turn. Stepping on the
+            // spot, it is lifted in turn (the lock holds the swinging foot's clearance at any
+            // stride), once the feet have left their flat stance and the steps have begun.
+            let stepping = w.gait == GaitState::Turning && w.flat_feet <= 0.0 && w.gait_ramp >= 0.5;
+            if may_turn && (w.stand_blend <= 0.0 || stepping) {
                 let turn = wrap_angle(desired - w.heading);
                 let max = steer.turn_rate.max(0.0) * dt;
                 w.heading = wrap_angle(w.heading + turn.clamp(-max, max));
@@ -286,7 +291,12 @@ pub fn advance_phase(
         let base_tempo = steer.effective_tempo_scale() * froude_tempo(w.scale);
         w.free_speed = base.age_model.speed_of(&w.current, cycle.speed()) * base_tempo * w.scale;
         w.gait_factor = follow_speed(&mut w, steer, dt, cycle);
-        let tempo = w.current.tempo * base_tempo * w.gait_factor.sqrt() * w.gait_ramp;
+        // Stepping on the spot has its own cadence (its stride is none).
+        let cadence = match w.gait {
+            GaitState::Turning => w.gait_factor.sqrt().max(TURN_ON_SPOT_CADENCE),
+            _ => w.gait_factor.sqrt(),
+        };
+        let tempo = w.current.tempo * base_tempo * cadence * w.gait_ramp;
         w.tempo = tempo;
         if w.phase.to_bits() != w.phase_written.to_bits() {
             w.phase_acc = f64::from(w.phase);
@@ -295,7 +305,27 @@ pub fn advance_phase(
             + f64::from(dt) * f64::from(tempo) / f64::from(cycle.duration()))
         .rem_euclid(1.0);
         let phase = w.phase_acc as f32;
-        w.phase = if phase < 1.0 { phase } else { 0.0 };
+        let phase = if phase < 1.0 { phase } else { 0.0 };
+        // Coming to rest, the cadence stops in double support: a phase that would lift a foot
+        // is held (else a stop at the short double support of steps on the spot froze with a
+        // foot in the air).
+        if w.gait == GaitState::Stopping && w.ramp_falling {
+            let deformer = &base.generator.deformer;
+            let both = |p: f32| {
+                let at = deformer.base_phase(&w.prepared, p);
+                Side::BOTH
+                    .into_iter()
+                    .all(|side| cycle.support_at(side, at).is_some())
+            };
+            if both(w.phase) && !both(phase) {
+                w.phase_acc = f64::from(w.phase);
+                w.gait_ramp = 0.0;
+                w.tempo = 0.0;
+                w.phase_written = w.phase;
+                return;
+            }
+        }
+        w.phase = phase;
         w.phase_written = w.phase;
     });
 }
@@ -347,15 +377,48 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
     const SHRINK_S: f32 = 0.25;
     const STOP_S: f32 = 0.12;
     const START_S: f32 = 0.5;
+    // How far the walker faces from where it is asked to face.
+    let off = steer
+        .desired_heading
+        .map_or(0.0, |d| wrap_angle(d - w.heading).abs());
+    let walk = wanted >= start_above;
+    // Stopped or stopping, a walker turns on the spot: stepping, as people do (the turn is
+    // about the planted foot, so it needs steps), and before it walks off far from its facing.
+    let far = off > TURN_ON_SPOT_ABOVE_RAD && (!walk || off > WALK_OFF_ABOVE_RAD);
+    w.turn_wanted_s = if far { w.turn_wanted_s + dt } else { 0.0 };
+    let turn = far && w.turn_wanted_s >= TURN_ON_SPOT_AFTER_S;
+    // Facing its way, a walker turning on the spot takes a step with each foot (each landing
+    // with the body's heading) before it stops.
+    let landed = both && !w.last_both;
+    w.last_both = both;
+    w.turn_steps = match (w.gait, off < TURN_ON_SPOT_WITHIN_RAD) {
+        (GaitState::Turning, true) => w.turn_steps.saturating_add(u8::from(landed)),
+        _ => 0,
+    };
+    let was = w.gait;
     w.gait = match w.gait {
         GaitState::Walking if wanted < stop_below => GaitState::Stopping,
-        GaitState::Stopping if wanted >= start_above => GaitState::Starting,
+        GaitState::Stopping | GaitState::Standing if turn => GaitState::Turning,
+        GaitState::Stopping if walk => GaitState::Starting,
         GaitState::Stopping if w.gait_ramp <= 0.0 && settled => GaitState::Standing,
-        GaitState::Standing if wanted >= start_above => GaitState::Starting,
+        GaitState::Standing if walk => GaitState::Starting,
         GaitState::Starting if w.gait_ramp >= 1.0 && w.stand_blend <= 0.0 => GaitState::Walking,
         GaitState::Starting if wanted < stop_below => GaitState::Stopping,
+        GaitState::Turning if walk && off < WALK_OFF_WITHIN_RAD => GaitState::Starting,
+        // Not while the feet leave their flat stance: the pitch would turn back at once.
+        GaitState::Turning
+            if !walk
+                && off < TURN_ON_SPOT_WITHIN_RAD
+                && w.flat_feet <= 0.0
+                && w.turn_steps >= 2 =>
+        {
+            GaitState::Stopping
+        }
         g => g,
     };
+    if w.gait != was {
+        w.ramp_falling = false;
+    }
     match w.gait {
         GaitState::Walking => {
             w.gait_ramp = 1.0;
@@ -365,7 +428,9 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
         GaitState::Stopping => {
             w.stand_blend = (w.stand_blend + dt / SHRINK_S).min(1.0);
             let legs_at_rest = w.leg_scale < 0.02;
-            if w.stand_blend >= 1.0 && legs_at_rest && (both || w.gait_ramp < 1.0) {
+            // The cadence comes to rest with both feet down (once begun, it goes on).
+            w.ramp_falling |= w.stand_blend >= 1.0 && legs_at_rest && both;
+            if w.ramp_falling {
                 w.gait_ramp = (w.gait_ramp - dt / STOP_S).max(0.0);
             }
             // The feet are pitched flat once the cadence has stopped (the phase, and with it
@@ -391,6 +456,18 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
                 w.stand_blend = (w.stand_blend - dt / SHRINK_S).max(0.0);
                 w.gait_ramp = (w.gait_ramp + dt / START_S).min(1.0);
             }
+        }
+        GaitState::Turning => {
+            // The stride shrinks to none as in a stop (the feet coming side by side); from a
+            // stand, the feet first leave their flat stance, then the steps begin (as in a
+            // start).
+            w.stand_blend = (w.stand_blend + dt / SHRINK_S).min(1.0);
+            w.flat_feet = (w.flat_feet - dt / SHRINK_S).max(0.0);
+            w.gait_ramp = if w.flat_feet > 0.0 {
+                (w.gait_ramp - dt / STOP_S).max(0.0)
+            } else {
+                (w.gait_ramp + dt / START_S).min(1.0)
+            };
         }
     }
     // Walking on at a slow step while stopping or starting.

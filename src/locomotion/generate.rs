@@ -44,6 +44,10 @@ const HANDOVER_S: f32 = 0.25;
 /// about the point it last stood on, early in its swing.
 const YAW_RELEASE_S: f32 = 0.15;
 
+/// How long a planted foot's pitch onto the floor fades out for once its support changes (s):
+/// heel to ball, or lifting off.
+const PITCH_RELEASE_S: f32 = 0.15;
+
 /// A hold fading out smoothly: from `start`, leaving at `rate` (per second), to zero with zero
 /// speed after the fade's duration (a cubic Hermite curve), so neither the held point's place
 /// nor its speed jumps when the fade begins or ends.
@@ -233,6 +237,12 @@ pub struct FootLock {
     /// Per foot: the yaw correction (model space, rad, in `x`) and its rate, fading out over
     /// [`YAW_RELEASE_S`] once the foot lifts.
     yaw_release: [Fade; 2],
+    /// Per foot: the pitch it was turned by onto the floor in the last frame (rad about the
+    /// flexion axis) and the support it had then.
+    pitch: [(f32, Option<Support>); 2],
+    /// Per foot: that pitch (in `x`), fading out over [`PITCH_RELEASE_S`] once its support
+    /// changed.
+    pitch_release: [Fade; 2],
     fresh: bool,
 }
 
@@ -258,6 +268,11 @@ impl FootLock {
 
             yaw: [None; 2],
             yaw_release: [Fade::default(); 2],
+            pitch: [(0.0, None); 2],
+            pitch_release: [Fade {
+                t: PITCH_RELEASE_S,
+                ..Fade::default()
+            }; 2],
             fresh: true,
         }
     }
@@ -367,6 +382,43 @@ impl FootLock {
         }
     }
 
+    /// Carries on each foot's pitch onto the floor (from [`pitch_onto_floor`]) once its support
+    /// changes, fading out over [`PITCH_RELEASE_S`]: a foot whose heel held it while its
+    /// ball was pitched up onto the floor (a deformed ankle points the foot down more than the
+    /// base pose's heel height allows: the stride scaled to nothing, stepping on the spot)
+    /// would otherwise take its own pitch at once when the ball takes over, its heel jumping
+    /// 5 mm and its ball sliding 0.9 mm in that frame. Turns about the heel point, as the yaw
+    /// hold does, so the foot's place does not jump as the turn's centre would. Starts this
+    /// frame's record of the pitch applied.
+    fn release_pitch(&mut self, input: &LockInput, model: &mut ModelPose) {
+        let axis = input.flexion_axis.normalize_or(Vec3::X);
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            let (last, support) = self.pitch[i];
+            if support != input.support[i] && last != 0.0 {
+                self.pitch_release[i] = Fade::new(Vec3::X * last, Vec3::ZERO);
+            }
+            let r = &mut self.pitch_release[i];
+            let angle = if r.t < PITCH_RELEASE_S {
+                r.t += input.dt;
+                r.value(PITCH_RELEASE_S).x
+            } else {
+                0.0
+            };
+            self.pitch[i] = (angle, input.support[i]);
+            if angle.abs() < 1e-7 || !angle.is_finite() {
+                continue;
+            }
+            let centre = input.base.support_point(model, side, Support::Heel);
+            turn_foot_about(
+                input,
+                model,
+                side,
+                centre,
+                Quat::from_axis_angle(axis, angle),
+            );
+        }
+    }
+
     /// Forgets all anchors: the next [`FootLock::apply`] plants afresh where the feet are.
     pub fn release_all(&mut self) {
         let (offset, heading) = (self.offset, self.heading);
@@ -443,6 +495,7 @@ impl FootLock {
     pub fn apply(&mut self, input: &LockInput, model: &mut ModelPose) {
         let base = input.base;
         self.hold_foot_yaw(input, model);
+        self.release_pitch(input, model);
         if input.stand > 0.0 {
             flatten_planted_feet(input, model);
         }
@@ -607,7 +660,8 @@ impl FootLock {
                 continue;
             }
             if let Some(s) = input.support[i] {
-                pitch_onto_floor(base, model, side, s, floor, input.flexion_axis);
+                let theta = pitch_onto_floor(base, model, side, s, floor, input.flexion_axis);
+                self.pitch[i].0 += theta;
             }
             let low = foot_low_point(base, model, side);
             if low < floor - 1e-5 {
@@ -646,7 +700,7 @@ fn turn_to_height(v: Vec3, axis: Vec3, want: f32) -> Option<f32> {
 
 /// Pitches a planted foot about its support point (and the leg by IK to the moved ankle) so that
 /// its other point — the ball while the heel holds, the heel while the ball does — is not under
-/// `floor` (model space).
+/// `floor` (model space). Returns the turn (rad about `axis`; 0 if none).
 fn pitch_onto_floor(
     base: &GaitCycle,
     model: &mut ModelPose,
@@ -654,7 +708,7 @@ fn pitch_onto_floor(
     support: Support,
     floor: f32,
     axis: Vec3,
-) {
+) -> f32 {
     let other = match support {
         Support::Heel => Support::Toe,
         Support::Toe => Support::Heel,
@@ -662,19 +716,20 @@ fn pitch_onto_floor(
     let centre = base.support_point(model, side, support);
     let q = base.support_point(model, side, other);
     if q.y >= floor - 1e-5 {
-        return;
+        return 0.0;
     }
     let Some(theta) = turn_to_height(q - centre, axis, floor - centre.y) else {
-        return;
+        return 0.0;
     };
     if theta.abs() < 1e-7 || theta.abs() > 0.5 {
-        return;
+        return 0.0;
     }
     let r = Quat::from_axis_angle(axis.normalize_or(Vec3::X), theta);
     let chain = base.leg_chain(side);
     let ankle = model.positions[chain.joints[2]];
     two_bone_ik(model, chain, centre + r * (ankle - centre), axis);
     turn_end(model, chain, r);
+    theta
 }
 
 /// Turns `side`'s foot by `r` about the point `centre` (model space): the ankle moves by the

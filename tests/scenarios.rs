@@ -96,9 +96,11 @@ fn rimea6_nobody_crosses_a_wall_round_the_corner() {
     // The whole criterion (everybody round, feet) does not hold yet, see docs/CROWD.md; the
     // walls do, from the raw tracks: no step of a centre crosses one.
     let (out, _) = walk(ScenarioKind::Rimea6, ScenarioOptions::default(), 0);
-    let (crossings, closest) = run::wall_contacts(&out);
-    assert_eq!(crossings, 0);
-    assert!(closest > 0.05, "{closest}");
+    let walls = run::wall_contacts(&out);
+    assert_eq!(walls.crossings, 0);
+    assert!(walls.closest_m > 0.05, "{walls:?}");
+    // The bodies keep out of the walls but for a little (reported, see docs/CROWD.md).
+    assert!(walls.into_wall_share < 0.01, "{walls:?}");
     let round = out
         .tracks
         .iter()

@@ -288,12 +288,31 @@ pub fn overlaps(out: &Outcome) -> (f32, f32) {
     (hit as f32 / total.max(1) as f32, deepest)
 }
 
-/// Wall crossings (steps of a centre that cross a wall) and the closest a centre came to a
-/// wall (m).
-pub fn wall_contacts(out: &Outcome) -> (usize, f32) {
-    let mut crossings = 0;
-    let mut closest = f32::INFINITY;
-    for track in &out.tracks {
+/// How the bodies met the walls, from the tracks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallContacts {
+    /// Steps of a centre that cross a wall.
+    pub crossings: usize,
+    /// The closest a centre came to a wall (m; infinite without walls).
+    pub closest_m: f32,
+    /// Agent-frames in which the body (a disc of the agent's radius about its centre) reaches
+    /// into a wall, as a share of all agent-frames.
+    pub into_wall_share: f32,
+    /// The deepest a body reached into a wall (m): its radius less its centre's distance.
+    pub deepest_into_m: f32,
+}
+
+/// Wall crossings, the closest a centre came to a wall and how often and how deep bodies
+/// reached into walls.
+pub fn wall_contacts(out: &Outcome) -> WallContacts {
+    let mut c = WallContacts {
+        crossings: 0,
+        closest_m: f32::INFINITY,
+        into_wall_share: 0.0,
+        deepest_into_m: 0.0,
+    };
+    let (mut into, mut total) = (0usize, 0usize);
+    for (track, &radius) in out.tracks.iter().zip(&out.radii) {
         for w in track.windows(2) {
             let (p, q) = (w[0].truncate(), w[1].truncate());
             if out
@@ -302,14 +321,20 @@ pub fn wall_contacts(out: &Outcome) -> (usize, f32) {
                 .iter()
                 .any(|&k| out.walls.segment(k).intersects(p, q))
             {
-                crossings += 1;
+                c.crossings += 1;
             }
+            total += 1;
             if let Some((_, d)) = out.walls.nearest(q) {
-                closest = closest.min(d);
+                c.closest_m = c.closest_m.min(d);
+                if d < radius {
+                    into += 1;
+                    c.deepest_into_m = c.deepest_into_m.max(radius - d);
+                }
             }
         }
     }
-    (crossings, closest)
+    c.into_wall_share = into as f32 / total.max(1) as f32;
+    c
 }
 
 /// When a track first crosses `x = at` going the way of `sign` (seconds, interpolated).
@@ -504,12 +529,23 @@ pub fn evaluate(scene: &Scene, out: &Outcome) -> Report {
         format!("{:.2} %", share * 100.0),
     );
     r.figure("deepest overlap", format!("{:.0} mm", deepest * 1000.0));
-    let (crossings, closest) = wall_contacts(out);
-    r.figure("wall crossings", crossings);
-    if closest.is_finite() {
-        r.figure("closest to a wall", format!("{:.0} mm", closest * 1000.0));
+    let walls = wall_contacts(out);
+    r.figure("wall crossings", walls.crossings);
+    if walls.closest_m.is_finite() {
+        r.figure(
+            "closest to a wall",
+            format!("{:.0} mm", walls.closest_m * 1000.0),
+        );
+        r.figure(
+            "agent-frames reaching into a wall",
+            format!("{:.2} %", walls.into_wall_share * 100.0),
+        );
+        r.figure(
+            "deepest into a wall",
+            format!("{:.0} mm", walls.deepest_into_m * 1000.0),
+        );
     }
-    r.check("nobody crosses a wall", crossings == 0);
+    r.check("nobody crosses a wall", walls.crossings == 0);
     let slide_mm = out.feet.worst_slide_m * 1000.0;
     r.figure(
         "worst planted-foot slide",

@@ -109,13 +109,19 @@ fn a_slowed_walker_shortens_its_steps_and_slows_its_cadence_together() {
     );
 }
 
-#[test]
-fn a_walker_stops_on_both_feet_and_starts_again_with_its_feet_planted() {
+/// A headless app with one walker of 70 at the origin.
+fn seventy_year_old() -> (App, Entity) {
     let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
     let e = app
         .world_mut()
         .spawn((AgeWalk::from_age(70.0), Transform::default()))
         .id();
+    (app, e)
+}
+
+#[test]
+fn a_walker_stops_on_both_feet_and_starts_again_with_its_feet_planted() {
+    let (mut app, e) = seventy_year_old();
     let pelvis = shipped().cycle().joints().pelvis;
     let mut trail = Vec::new();
     let mut states = Vec::new();
@@ -269,11 +275,7 @@ fn stand_then(
     App,
     Entity,
 ) {
-    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
-    let e = app
-        .world_mut()
-        .spawn((AgeWalk::from_age(70.0), Transform::default()))
-        .id();
+    let (mut app, e) = seventy_year_old();
     let pelvis = shipped().cycle().joints().pelvis;
     let (mut states, mut trail) = (Vec::new(), Vec::new());
     let mut since: Option<usize> = None;

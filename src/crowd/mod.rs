@@ -534,10 +534,7 @@ pub fn steer(
             // its speed factor (which stays where the wish left it, below the start
             // threshold): the model must see it as standing, or it keeps the gap along its
             // facing line as a walker would and never starts.
-            velocity: if matches!(
-                walker.gait_state(),
-                crate::ecs::GaitState::Standing | crate::ecs::GaitState::Turning
-            ) {
+            velocity: if walker.gait_state().on_the_spot() {
                 Vec2::ZERO
             } else {
                 facing * walker.speed_factor() * free.max(0.0)

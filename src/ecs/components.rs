@@ -189,6 +189,14 @@ pub enum GaitState {
     Turning,
 }
 
+impl GaitState {
+    /// Whether the walker stays where it is (standing, or stepping on the spot to turn): it
+    /// does not travel, whatever its speed factor.
+    pub fn on_the_spot(self) -> bool {
+        matches!(self, GaitState::Standing | GaitState::Turning)
+    }
+}
+
 /// What steering asks of an agent (written by the user's or the crowd's steering systems, read
 /// by the plugin). Put steering systems before [`super::AgeWalkSystems::AdvancePhase`].
 #[derive(Component, Clone, Copy, Debug, PartialEq, Reflect)]

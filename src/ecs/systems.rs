@@ -311,12 +311,7 @@ pub fn advance_phase(
         // foot in the air).
         if w.gait == GaitState::Stopping && w.ramp_falling {
             let deformer = &base.generator.deformer;
-            let both = |p: f32| {
-                let at = deformer.base_phase(&w.prepared, p);
-                Side::BOTH
-                    .into_iter()
-                    .all(|side| cycle.support_at(side, at).is_some())
-            };
+            let both = |p: f32| both_down(cycle, deformer.base_phase(&w.prepared, p));
             if both(w.phase) && !both(phase) {
                 w.phase_acc = f64::from(w.phase);
                 w.gait_ramp = 0.0;
@@ -366,8 +361,7 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
     let stop_below = STOP_SPEED_MPS.min(0.5 * w.free_speed);
     let start_above = START_SPEED_MPS.min(0.7 * w.free_speed);
     // Both feet down at the phase shown (the stop happens in double support).
-    let both = cycle.support_at(Side::Left, w.cycle_phase).is_some()
-        && cycle.support_at(Side::Right, w.cycle_phase).is_some();
+    let both = both_down(cycle, w.cycle_phase);
     // The body has taken up its last change of pivot foot (it stands still once the pose does).
     let settled = w.lock.as_ref().is_none_or(FootLock::is_settled);
     // The stride asked for shrinks over about one step, each leg's steps following as it swings
@@ -396,6 +390,20 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
         _ => 0,
     };
     let was = w.gait;
+    // First the feet leave their flat stance (each pitching about its support point, so
+    // nothing slides) while the cadence stays at rest (or comes to rest, from a stop cut
+    // short), then the cadence comes up: a foot that lifted off while still pitched flat would
+    // lose that pitch in one frame and jump. Returns whether the steps have begun.
+    let step_from_flat = |w: &mut Walker| {
+        w.flat_feet = (w.flat_feet - dt / SHRINK_S).max(0.0);
+        if w.flat_feet > 0.0 {
+            w.gait_ramp = (w.gait_ramp - dt / STOP_S).max(0.0);
+            false
+        } else {
+            w.gait_ramp = (w.gait_ramp + dt / START_S).min(1.0);
+            true
+        }
+    };
     w.gait = match w.gait {
         GaitState::Walking if wanted < stop_below => GaitState::Stopping,
         GaitState::Stopping | GaitState::Standing if turn => GaitState::Turning,
@@ -445,29 +453,15 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
             w.flat_feet = (w.flat_feet + dt / SHRINK_S).min(1.0);
         }
         GaitState::Starting => {
-            // First the feet leave their flat stance (each pitching about its support point,
-            // so nothing slides) while the cadence stays at rest (or comes to rest, from a stop
-            // cut short), then the cadence comes up: a foot that lifted off while still pitched
-            // flat would lose that pitch in one frame and jump.
-            w.flat_feet = (w.flat_feet - dt / SHRINK_S).max(0.0);
-            if w.flat_feet > 0.0 {
-                w.gait_ramp = (w.gait_ramp - dt / STOP_S).max(0.0);
-            } else {
+            if step_from_flat(w) {
                 w.stand_blend = (w.stand_blend - dt / SHRINK_S).max(0.0);
-                w.gait_ramp = (w.gait_ramp + dt / START_S).min(1.0);
             }
         }
         GaitState::Turning => {
             // The stride shrinks to none as in a stop (the feet coming side by side); from a
-            // stand, the feet first leave their flat stance, then the steps begin (as in a
-            // start).
+            // stand, the steps begin as in a start.
             w.stand_blend = (w.stand_blend + dt / SHRINK_S).min(1.0);
-            w.flat_feet = (w.flat_feet - dt / SHRINK_S).max(0.0);
-            w.gait_ramp = if w.flat_feet > 0.0 {
-                (w.gait_ramp - dt / STOP_S).max(0.0)
-            } else {
-                (w.gait_ramp + dt / START_S).min(1.0)
-            };
+            step_from_flat(w);
         }
     }
     // Walking on at a slow step while stopping or starting.
@@ -475,6 +469,13 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
         GaitState::Walking => 0.0,
         _ => (stop_below / w.free_speed.max(0.1)).min(1.0),
     })
+}
+
+/// Both feet down at `phase` (double support).
+fn both_down(cycle: &GaitCycle, phase: f32) -> bool {
+    Side::BOTH
+        .into_iter()
+        .all(|side| cycle.support_at(side, phase).is_some())
 }
 
 /// The foot that swings at `phase` while the other is planted; `None` in double support (or

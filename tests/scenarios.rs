@@ -109,6 +109,42 @@ fn rimea6_nobody_crosses_a_wall_round_the_corner() {
     assert!(round >= 15, "{round} of 20 round the corner");
 }
 
+/// Two groups of 20 through a 2 m corridor from opposite ends: everybody through, nobody
+/// into a wall, feet planted (the scenario's whole criterion), counted from the tracks. Until
+/// agents looked ahead for a way past those coming towards them
+/// (`SpeedModel::oncoming_horizon_s`) the two fronts met head-on and stood: 0 of 40 through.
+#[test]
+fn counterflow_both_groups_get_through_the_corridor_in_lanes() {
+    let (out, report) = walk(ScenarioKind::Counterflow, ScenarioOptions::default(), 0);
+    let through = out
+        .tracks
+        .iter()
+        .zip(&out.groups)
+        .filter(|(t, g)| {
+            let x = t.last().unwrap().x;
+            if **g == 0 { x > 10.0 } else { x < 0.0 }
+        })
+        .count();
+    assert_eq!(through, 40, "{through} of 40 through");
+    assert_eq!(run::wall_contacts(&out).crossings, 0);
+    // Lanes: in the corridor's middle, each group keeps to its own right half (the right of
+    // +x is +z, ground y), most of the time.
+    let (mut own, mut all) = (0usize, 0usize);
+    for (t, g) in out.tracks.iter().zip(&out.groups) {
+        for p in t.iter().filter(|p| (3.0..7.0).contains(&p.x)) {
+            all += 1;
+            own += usize::from(if *g == 0 { p.y > 0.0 } else { p.y < 0.0 });
+        }
+    }
+    let share = own as f32 / all.max(1) as f32;
+    println!(
+        "in their own lane: {:.1} % of {all} agent-frames",
+        share * 100.0
+    );
+    assert!(share > 0.8, "{:.1} % in their own lane", share * 100.0);
+    assert!(report.passed(), "{report}");
+}
+
 #[test]
 fn rimea7_each_age_walks_at_its_free_speed_in_the_norms_ratios() {
     let (_, report) = walk(ScenarioKind::Rimea7, ScenarioOptions::default(), 0);

@@ -374,6 +374,48 @@ fn a_standing_walker_turns_on_the_spot_by_stepping() {
     );
 }
 
+/// A standing walker asked to face behind itself, by wishes either side of straight behind by
+/// turns (a crowd's model does that, its direction and its alternatives taking turns), turns
+/// one way round: turning on the spot it keeps the way it began to turn rather than the way the
+/// shorter arc points this frame. Measured from the feet's facing in the output joints. (Turning
+/// the shorter way, it turned back and forth in place: in the counterflow an agent stood so,
+/// facing a wall, in an empty corridor for 40 s.)
+#[test]
+fn a_walker_turning_round_on_the_spot_keeps_its_way_while_the_wish_swings_behind_it() {
+    let (mut last, mut turned, mut began) = (None::<f32>, 0.0f32, false);
+    let (report, states, ..) = stand_then(900, |app, e, standing| {
+        if standing < 30 {
+            return;
+        }
+        began = true;
+        let facing = feet_facing(app, e);
+        if let Some(l) = last {
+            turned += wrap(facing - l);
+        }
+        last = Some(facing);
+        // Straight behind where it faces now, 0.5 rad to one side or the other, swapped every
+        // quarter of a second.
+        let side = if (standing / 15) % 2 == 0 { 0.5 } else { -0.5 };
+        let heading = app.world().get::<Walker>(e).unwrap().heading();
+        app.world_mut()
+            .get_mut::<WalkSteering>(e)
+            .unwrap()
+            .desired_heading = Some(heading + std::f32::consts::PI + side);
+    });
+    println!("turning round: the feet turned {turned:.3} rad in all; {report:?}");
+    assert!(began, "the walker stood");
+    assert!(states.contains(&GaitState::Turning));
+    assert!(
+        turned.abs() > std::f32::consts::PI,
+        "the feet turned {turned:.3} rad in all: back and forth, not round"
+    );
+    assert!(
+        report.worst_slide_m <= SLIDE_BOUND_M,
+        "a planted foot slid {:.3} mm",
+        report.worst_slide_m * 1e3
+    );
+}
+
 /// A turn on the spot called off in mid-step (the wanted heading back to where the walker
 /// faces, as a crowd's model may swing it) comes to a stand on both feet: the cadence comes to
 /// rest only once both are down. Measured from the output joints: whenever it has stood a

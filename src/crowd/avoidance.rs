@@ -68,6 +68,17 @@ pub struct SpeedModel {
     /// Neighbours and walls farther than this (m) are ignored (their repulsion is below
     /// `a · exp(−(cutoff − l)/D)` and they are beyond any spacing that limits the speed).
     pub cutoff: f32,
+    /// How far ahead (s, at the free speed) an agent looks for a way past people coming
+    /// towards it (ours, after Moussaïd, Helbing & Theraulaz 2011; see
+    /// [`Avoidance::path_past_oncoming`]); 0 turns it off (then opposing streams meet head-on
+    /// and jam: the counterflow scenario got 0 of 40 through).
+    pub oncoming_horizon_s: f32,
+    /// Passing people coming towards it, how far to its right (radians) an agent aims: the
+    /// side preference of people meeting head-on (Moussaïd et al. 2009), with which opposing
+    /// streams form lanes. 30° (0.52 rad) keeps both streams of the counterflow in lanes on
+    /// their right halves of the corridor; with 0 (ties alone go right) the lanes broke up
+    /// and the fronts jammed on some seeds.
+    pub keep_right: f32,
 }
 
 impl Default for SpeedModel {
@@ -85,6 +96,8 @@ impl Default for SpeedModel {
             step_turn: 0.5,
             repulsion: Repulsion::Radial,
             cutoff: 2.0,
+            oncoming_horizon_s: 4.0,
+            keep_right: 30f32.to_radians(),
         }
     }
 }
@@ -273,6 +286,9 @@ impl Avoidance {
         }
         let cutoff2 = model.cutoff * model.cutoff;
         let mut direction = me.desired.normalize_or(Vec2::X);
+        if model.oncoming_horizon_s > 0.0 {
+            direction = self.path_past_oncoming(model, agents, walls, i, direction);
+        }
         let wanted = direction;
         let facing_now = me.facing.normalize_or(wanted);
         let mut push = Vec2::ZERO;
@@ -387,7 +403,8 @@ impl Avoidance {
         // another: straight to its goal, on as it faces, or a step's turn either side of that.
         // Another is taken only if it makes clearly more progress towards the goal, so in free
         // and in steady flow the model's answer stands (and with it the fundamental diagram).
-        let goal = me.desired.normalize_or(direction);
+        // (Progress is measured along the way past those coming towards it, where it has one.)
+        let goal = wanted;
         let progress = |d: Vec2, v: f32| v * d.dot(goal).max(0.0);
         let mut best = progress(direction, speed);
         for d in [
@@ -408,6 +425,129 @@ impl Avoidance {
         }
         let speed = speed.clamp(0.0, me.free_speed.max(0.0));
         Wish { direction, speed }
+    }
+
+    /// The way agent `i` takes past people coming towards it, instead of straight along `goal`
+    /// (a unit direction), after Moussaïd, Helbing & Theraulaz (2011, "How simple rules
+    /// determine pedestrian behavior and crowd disasters", *PNAS* 108, 6884–6888), heuristic 1:
+    ///
+    /// - only those walking against the agent count (moving, or standing and facing, within
+    ///   60° of straight at it; the first 32 found) and only ahead of it, within the horizon `H` (the agent's free
+    ///   speed times `oncoming_horizon_s`); with none, or with a wall on the goal's line before
+    ///   the first of them, the goal's direction stands;
+    /// - for each direction `α` within ±60° of the goal's (every 7.5°), `f(α)` is how far the
+    ///   agent walks at its free speed before its body meets one of them (each walking on at
+    ///   its velocity) or a wall, at most `H`;
+    /// - it takes the `α` that ends nearest the point `H` ahead of it, turned `keep_right` to
+    ///   its right from the goal's line: `H² + f² − 2 H f cos(α − keep_right)` (the paper's
+    ///   distance to the destination, with the side preference of Moussaïd et al. 2009); of
+    ///   equals the one nearest the goal's line, then the one to its right;
+    /// - unless that way ends within half a second: then the goal's direction stands.
+    ///
+    /// Those walking its own way do not count (the model's spacing keeps the gap to them), so
+    /// an agent prefers the way behind one of its own stream: lanes form. The model's
+    /// repulsion and speed then act on the direction returned.
+    pub fn path_past_oncoming(
+        &self,
+        model: &SpeedModel,
+        agents: &[Pedestrian],
+        walls: &Walls,
+        i: usize,
+        goal: Vec2,
+    ) -> Vec2 {
+        const MAX: usize = 32;
+        let me = agents[i];
+        let v0 = me.free_speed.max(0.1);
+        let horizon = v0 * model.oncoming_horizon_s;
+        let mut near = [(Vec2::ZERO, Vec2::ZERO, 0.0f32); MAX];
+        let mut n = 0;
+        let reach = horizon + model.cutoff;
+        self.for_each_within(me.position, reach, |j| {
+            if j == i || n == MAX {
+                return;
+            }
+            let o = agents[j];
+            let d = o.position - me.position;
+            if d.dot(goal) <= 0.0 || d.length_squared() > reach * reach {
+                return;
+            }
+            let way = o.velocity.normalize_or(o.facing);
+            if way.dot(goal) > -0.5 {
+                return;
+            }
+            near[n] = (d, o.velocity, me.radius + o.radius);
+            n += 1;
+        });
+        if n == 0 {
+            return goal;
+        }
+        // How far it walks along `dir` before meeting one of them, and before a wall.
+        let free_distance = |dir: Vec2| {
+            let mut f = horizon;
+            for &(d, v, l) in &near[..n] {
+                // |d + w t| = l, w the relative velocity: the first t ≥ 0.
+                let w = v - dir * v0;
+                let a = w.length_squared();
+                let b = d.dot(w);
+                let c = d.length_squared() - l * l;
+                let t = if c <= 0.0 {
+                    if b < 0.0 { 0.0 } else { continue }
+                } else {
+                    let disc = b * b - a * c;
+                    if a < 1e-9 || b >= 0.0 || disc < 0.0 {
+                        continue;
+                    }
+                    (-b - disc.sqrt()) / a
+                };
+                f = f.min(t * v0);
+            }
+            let mut wall = f32::INFINITY;
+            for &k in walls.near(me.position) {
+                if let Some(t) = walls.segment(k).disc_hit(me.position, dir, me.radius) {
+                    wall = wall.min(t);
+                }
+            }
+            (f, wall)
+        };
+        // Nobody coming in the way, or a wall before them: the goal's way stands (the model
+        // keeps it off the wall).
+        let (people, wall) = free_distance(goal);
+        if people >= horizon.min(wall) {
+            return goal;
+        }
+        let step = 7.5f32.to_radians();
+        let (mut best, mut best_cost, mut best_free) = (goal, f32::INFINITY, 0.0);
+        for k in [0i32, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6, -6, 7, -7, 8, -8] {
+            let a = k as f32 * step;
+            let dir = Vec2::from_angle(a).rotate(goal);
+            let (people, wall) = free_distance(dir);
+            let f = people.min(wall);
+            let cost = horizon * horizon + f * f - 2.0 * horizon * f * (a - model.keep_right).cos();
+            if cost < best_cost - 1e-4 {
+                (best, best_cost, best_free) = (dir, cost, f);
+            }
+        }
+        // A way aside that ends within half a second (at a wall, or at someone else coming)
+        // is no way past: the goal's direction stands and the model copes (else a crowd at a
+        // corridor's mouth is sent into the corner beside it).
+        if best_free < v0 * 0.5 { goal } else { best }
+    }
+
+    /// Calls `f` with every agent in the cells within `radius` of `p` (a superset).
+    fn for_each_within(&self, p: Vec2, radius: f32, mut f: impl FnMut(usize)) {
+        if self.starts.is_empty() {
+            return;
+        }
+        let (cx, cy) = self.cell_xy(p);
+        let r = (radius / self.cell).ceil() as usize;
+        for y in cy.saturating_sub(r)..=(cy + r).min(self.dims.1 - 1) {
+            let row = y * self.dims.0;
+            let (x0, x1) = (cx.saturating_sub(r), (cx + r).min(self.dims.0 - 1));
+            let (s, e) = (self.starts[row + x0], self.starts[row + x1 + 1]);
+            for &j in &self.order[s as usize..e as usize] {
+                f(j as usize);
+            }
+        }
     }
 
     /// The gap ahead of agent `i` along the unit `direction` (m): to the nearest neighbour in
@@ -574,6 +714,53 @@ mod tests {
     }
 
     #[test]
+    fn a_walker_passes_one_coming_head_on_to_its_right_early_and_follows_one_going_its_way() {
+        // Four metres apart on one line, closing at 2.6 m/s: beyond the model's cutoff (2 m),
+        // so its repulsion and spacing see nobody yet.
+        let walking = |x: f32, dir: Vec2| Pedestrian {
+            velocity: dir * 1.3,
+            facing: dir,
+            ..ped(x, 0.0, dir)
+        };
+        let me = walking(0.0, Vec2::X);
+        let wish = |model: &SpeedModel, other: Pedestrian| {
+            let mut a = Avoidance::default();
+            let mut out = Vec::new();
+            a.wishes(model, &[me, other], &Walls::default(), &mut out);
+            out[0]
+        };
+        let model = SpeedModel::default();
+        // The right of a heading h is h.perp() (ground (x, y) = Bevy (X, Z), Y up): +y here.
+        let w = wish(&model, walking(4.0, -Vec2::X));
+        assert!(w.direction.y > 0.2 && w.direction.x > 0.5, "{w:?}");
+        // At full speed but for the slowing to turn (the walk faces +x still).
+        assert!(w.speed > 1.0, "{w:?}");
+        // Someone standing there, facing it, counts too.
+        let standing = Pedestrian {
+            facing: -Vec2::X,
+            ..ped(4.0, 0.0, -Vec2::X)
+        };
+        assert!(wish(&model, standing).direction.y > 0.2);
+        // Without the look-ahead it walks on at them.
+        let off = SpeedModel {
+            oncoming_horizon_s: 4.0,
+            ..model
+        };
+        assert!(wish(&off, walking(4.0, -Vec2::X)).direction.y.abs() < 1e-4);
+        // One walking its way, or coming but well to the side, leaves its line as it is.
+        for other in [
+            walking(4.0, Vec2::X),
+            Pedestrian {
+                position: Vec2::new(4.0, 1.0),
+                ..walking(4.0, -Vec2::X)
+            },
+        ] {
+            let w = wish(&model, other);
+            assert!((w.direction - Vec2::X).length() < 1e-5, "{other:?}: {w:?}");
+        }
+    }
+
+    #[test]
     fn lateral_repulsion_sidesteps_a_walker_exactly_head_on_where_radial_cannot() {
         // Two walkers on one line towards each other: the radial push is straight back, so
         // neither turns; the anticipation model's sends each to its own right (opposite sides
@@ -581,8 +768,10 @@ mod tests {
         let mut agents = [ped(0.0, 0.0, Vec2::X), ped(1.2, 0.0, -Vec2::X)];
         agents[0].velocity = Vec2::X * 1.2;
         agents[1].velocity = -Vec2::X * 1.2;
+        // The repulsions alone (no look-ahead for a way past, which also sends each right).
         let radial = SpeedModel {
             step_turn: 0.0,
+            oncoming_horizon_s: 4.0,
             ..SpeedModel::default()
         };
         let lateral = SpeedModel {

@@ -46,6 +46,10 @@ impl Destination {
     }
 }
 
+/// How far (m) behind a gate's line an agent must be pushed back before the gate counts as not
+/// passed again (so one swaying on the line does not switch back and forth).
+const UNPASS_M: f32 = 0.3;
+
 /// Waypoints walked in order. A waypoint is a point or a **gate**: a segment across the way
 /// (a door, a corridor's mouth, a corner's diagonal), any point of which will do. An agent heads
 /// for the nearest point of a gate, as people make for the near side of an opening rather than
@@ -100,6 +104,22 @@ impl Route {
     /// The unit direction to the nearest point of the next waypoint from `p`, after advancing
     /// past reached ones; zero once done.
     pub fn direction(&mut self, p: Vec2) -> Vec2 {
+        // Pushed back through a gate it had passed (by the crowd at a door or a corridor's
+        // mouth, more than `UNPASS_M` behind its line): the gate is the next waypoint again,
+        // or the agent would head for the one beyond through the wall beside the opening.
+        while self.next >= 2 && self.next <= self.waypoints.len() {
+            let w = self.waypoints[self.next - 1];
+            let behind = w.a != w.b
+                && Route::crossing(self.waypoints[self.next - 2], w).is_some_and(|n| {
+                    let back = -(p - w.a).dot(n);
+                    let aside = (p - w.closest_point(p)).reject_from(n).length();
+                    back > UNPASS_M || (back > -UNPASS_M && aside > self.reach)
+                });
+            if !behind {
+                break;
+            }
+            self.next -= 1;
+        }
         while let Some(&w) = self.waypoints.get(self.next) {
             let last = self.next + 1 == self.waypoints.len();
             let target = w.closest_point(p);
@@ -209,6 +229,37 @@ mod tests {
         assert_eq!(r.next_index(), 1);
         r.direction(Vec2::new(5.1, -0.9));
         assert_eq!(r.next_index(), 2);
+    }
+
+    #[test]
+    fn an_agent_pushed_back_through_a_gate_it_passed_heads_for_the_gate_again() {
+        // A corridor's mouth across x = 0 (|y| <= 0.7), then the corridor's far end.
+        let start = Segment::point(Vec2::new(-3.0, 0.0));
+        let mouth = Segment::new(Vec2::new(0.0, -0.7), Vec2::new(0.0, 0.7));
+        let end = Segment::point(Vec2::new(10.0, 0.0));
+        let passed = || {
+            let mut r = Route::through(vec![start, mouth, end], 0.3);
+            r.direction(Vec2::new(-3.0, 0.0));
+            r.direction(Vec2::new(0.1, 0.5));
+            assert_eq!(r.next_index(), 2);
+            r
+        };
+        // Pushed back out beside the mouth (where the way to the far end runs into the wall
+        // beside it): the mouth again.
+        let mut r = passed();
+        let d = r.direction(Vec2::new(-0.1, 1.3));
+        assert_eq!(r.next_index(), 1);
+        assert!(d.y < -0.9, "{d}");
+        // Pushed straight back out, further than UNPASS_M: the mouth again.
+        let mut r = passed();
+        let d = r.direction(Vec2::new(-0.4, 0.2));
+        assert_eq!(r.next_index(), 1);
+        assert!(d.x > 0.9, "{d}");
+        // Swaying on the line in front of the mouth: still through it.
+        let mut r = passed();
+        let d = r.direction(Vec2::new(-0.1, 0.5));
+        assert_eq!(r.next_index(), 2);
+        assert!(d.x > 0.99, "{d}");
     }
 
     #[test]

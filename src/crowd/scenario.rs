@@ -544,7 +544,10 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                                 across(exit + dir * 0.5, 1.0),
                                 Segment::point(goal),
                             ],
-                            0.6,
+                            // Crossed within the gate's inset of its span: an agent
+                            // through a mouth beside its span (0.6 allowed 0.3 m beyond the
+                            // wall's line) heads for the far end past the corner, into it.
+                            GATE_INSET_M,
                         )),
                         phase: rng.next(),
                         group,

@@ -136,8 +136,10 @@ pub const STOP_SPEED_MPS: f32 = 0.2;
 pub const START_SPEED_MPS: f32 = 0.3;
 
 /// A walker that is not walking (stopping or standing) and must face more than this far
-/// (radians, about 29°) from where it faces turns on the spot: [`GaitState::Turning`].
-pub const TURN_ON_SPOT_ABOVE_RAD: f32 = 0.5;
+/// (radians, about 17°) from where it faces turns on the spot: [`GaitState::Turning`]. (0.5
+/// until 2026-12-22: an agent standing by a wall, facing 23° into it, was held below the start
+/// speed by the wall on its facing line and never turned.)
+pub const TURN_ON_SPOT_ABOVE_RAD: f32 = 0.3;
 
 /// A walker turns on the spot once the wanted heading has been that far away this long (s):
 /// a heading that a crowd's model swings to and fro from frame to frame is not followed by a
@@ -344,6 +346,11 @@ pub struct Walker {
     pub(crate) turn_steps: u8,
     /// Both feet were down at the phase shown last frame.
     pub(crate) last_both: bool,
+    /// The way the body last turned (+1, −1; 0 before any turn): turning on the spot, a turn
+    /// wanted nearly opposite the facing goes on that way rather than the way the shorter arc
+    /// points this frame (wishes either side of straight behind set it turning back and
+    /// forth: an agent stood so in an empty corridor for 40 s).
+    pub(crate) turn_sign: f32,
     /// How far the legs are in the standing pose (0 walking, 1 standing): the stride shrinks to
     /// nothing over the last steps, so the feet come to stand side by side.
     pub(crate) stand_blend: f32,
@@ -398,6 +405,7 @@ impl Default for Walker {
             turn_wanted_s: 0.0,
             turn_steps: 0,
             last_both: true,
+            turn_sign: 0.0,
             stand_blend: 0.0,
             flat_feet: 0.0,
             free_speed: 0.0,

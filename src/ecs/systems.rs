@@ -232,6 +232,10 @@ fn bound_clip<'a>(clips: &'a Assets<BaseClip>, w: &Walker) -> Option<&'a BaseCli
 /// on its planted foot: in the last part the swinging foot is coming down.
 const TURN_UNTIL_SWING: f32 = 0.93;
 
+/// A wanted turn larger than this (radians, about 140°) keeps the way the body was turning,
+/// even where the other way is now the shorter (see `Walker::turn_sign`).
+const KEEP_TURNING_ABOVE_RAD: f32 = 2.4;
+
 /// Advances each agent's clock: the time step (capped, so a hitch slows rather than teleports),
 /// the parameter blend, the turn towards the desired heading and the gait phase.
 pub fn advance_phase(
@@ -280,7 +284,16 @@ pub fn advance_phase(
             // stride), once the feet have left their flat stance and the steps have begun.
             let stepping = w.gait == GaitState::Turning && w.flat_feet <= 0.0 && w.gait_ramp >= 0.5;
             if may_turn && (w.stand_blend <= 0.0 || stepping) {
-                let turn = wrap_angle(desired - w.heading);
+                let mut turn = wrap_angle(desired - w.heading);
+                if w.gait == GaitState::Turning
+                    && turn.abs() > KEEP_TURNING_ABOVE_RAD
+                    && turn * w.turn_sign < 0.0
+                {
+                    turn += std::f32::consts::TAU * w.turn_sign;
+                }
+                if turn != 0.0 {
+                    w.turn_sign = turn.signum();
+                }
                 let max = steer.turn_rate.max(0.0) * dt;
                 w.heading = wrap_angle(w.heading + turn.clamp(-max, max));
             }

@@ -72,6 +72,21 @@ fn steering(c: &mut Criterion) {
                 wishes.len()
             });
         });
+        // The same without the look-ahead for a way past those coming (the baseline of its cost).
+        let straight = SpeedModel {
+            oncoming_horizon_s: 0.0,
+            ..model
+        };
+        group.bench_with_input(
+            BenchmarkId::new("speed_model_no_lookahead", n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    avoidance.wishes(&straight, &peds, &benches, &mut wishes);
+                    wishes.len()
+                });
+            },
+        );
         let positions: Vec<Vec2> = peds.iter().map(|p| p.position).collect();
         let facings: Vec<Vec2> = peds.iter().map(|p| p.desired).collect();
         let mut rule = SeparationRule::default();
@@ -89,6 +104,16 @@ fn steering(c: &mut Criterion) {
                 wishes.len()
             });
         });
+        group.bench_with_input(
+            BenchmarkId::new("speed_model_dense_no_lookahead", n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    avoidance.wishes(&straight, &dense, &Walls::default(), &mut wishes);
+                    wishes.len()
+                });
+            },
+        );
         let avm = SpeedModel {
             repulsion: Repulsion::LATERAL,
             ..model

@@ -432,10 +432,10 @@ impl Avoidance {
     /// determine pedestrian behavior and crowd disasters", *PNAS* 108, 6884–6888), heuristic 1:
     ///
     /// - only those walking against the agent count (moving, or standing and facing, within
-    ///   60° of straight at it; the first 32 found) and only ahead of it, within the horizon `H` (the agent's free
+    ///   60° of straight at it; the nearest 32 or so) and only ahead of it, within the horizon `H` (the agent's free
     ///   speed times `oncoming_horizon_s`); with none, or with a wall on the goal's line before
     ///   the first of them, the goal's direction stands;
-    /// - for each direction `α` within ±60° of the goal's (every 7.5°), `f(α)` is how far the
+    /// - for each direction `α` within ±60° of the goal's (every 15°), `f(α)` is how far the
     ///   agent walks at its free speed before its body meets one of them (each walking on at
     ///   its velocity) or a wall, at most `H`;
     /// - it takes the `α` that ends nearest the point `H` ahead of it, turned `keep_right` to
@@ -461,22 +461,23 @@ impl Avoidance {
         let horizon = v0 * model.oncoming_horizon_s;
         let mut near = [(Vec2::ZERO, Vec2::ZERO, 0.0f32); MAX];
         let mut n = 0;
-        let reach = horizon + model.cutoff;
+        // Those within H, the nearest first (ring by ring of the grid's cells), at most 32.
+        let reach = horizon;
         self.for_each_within(me.position, reach, |j| {
-            if j == i || n == MAX {
-                return;
+            if n == MAX {
+                return false;
             }
             let o = agents[j];
             let d = o.position - me.position;
-            if d.dot(goal) <= 0.0 || d.length_squared() > reach * reach {
-                return;
+            if j == i || d.dot(goal) <= 0.0 || d.length_squared() > reach * reach {
+                return true;
             }
             let way = o.velocity.normalize_or(o.facing);
-            if way.dot(goal) > -0.5 {
-                return;
+            if way.dot(goal) <= -0.5 {
+                near[n] = (d, o.velocity, me.radius + o.radius);
+                n += 1;
             }
-            near[n] = (d, o.velocity, me.radius + o.radius);
-            n += 1;
+            true
         });
         if n == 0 {
             return goal;
@@ -515,9 +516,10 @@ impl Avoidance {
         if people >= horizon.min(wall) {
             return goal;
         }
-        let step = 7.5f32.to_radians();
+        // 0, +15°, −15°, … ±60° (right first: positive turns towards `goal.perp()`).
+        let step = 15f32.to_radians();
         let (mut best, mut best_cost, mut best_free) = (goal, f32::INFINITY, 0.0);
-        for k in [0i32, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6, -6, 7, -7, 8, -8] {
+        for k in [0i32, 1, -1, 2, -2, 3, -3, 4, -4] {
             let a = k as f32 * step;
             let dir = Vec2::from_angle(a).rotate(goal);
             let (people, wall) = free_distance(dir);
@@ -533,19 +535,41 @@ impl Avoidance {
         if best_free < v0 * 0.5 { goal } else { best }
     }
 
-    /// Calls `f` with every agent in the cells within `radius` of `p` (a superset).
-    fn for_each_within(&self, p: Vec2, radius: f32, mut f: impl FnMut(usize)) {
+    /// Calls `f` with every agent in the cells within `radius` of `p` (a superset), ring by ring
+    /// of cells outwards from `p`'s, until `f` returns `false` at the end of a ring.
+    fn for_each_within(&self, p: Vec2, radius: f32, mut f: impl FnMut(usize) -> bool) {
         if self.starts.is_empty() {
             return;
         }
         let (cx, cy) = self.cell_xy(p);
-        let r = (radius / self.cell).ceil() as usize;
-        for y in cy.saturating_sub(r)..=(cy + r).min(self.dims.1 - 1) {
-            let row = y * self.dims.0;
-            let (x0, x1) = (cx.saturating_sub(r), (cx + r).min(self.dims.0 - 1));
-            let (s, e) = (self.starts[row + x0], self.starts[row + x1 + 1]);
+        let rings = (radius / self.cell).ceil() as usize;
+        let (w, h) = self.dims;
+        let mut row = |y: usize, x0: usize, x1: usize, more: &mut bool| {
+            let r = y * w;
+            let (s, e) = (self.starts[r + x0], self.starts[r + x1 + 1]);
             for &j in &self.order[s as usize..e as usize] {
-                f(j as usize);
+                *more &= f(j as usize);
+            }
+        };
+        for k in 0..=rings {
+            let mut more = true;
+            let (x0, x1) = (cx.saturating_sub(k), (cx + k).min(w - 1));
+            let (y0, y1) = (cy.saturating_sub(k), (cy + k).min(h - 1));
+            // The ring's rows at its top and bottom, whole; its sides, a cell each.
+            for y in y0..=y1 {
+                if y + k == cy || y == cy + k {
+                    row(y, x0, x1, &mut more);
+                } else {
+                    if x0 + k == cx {
+                        row(y, x0, x0, &mut more);
+                    }
+                    if x1 == cx + k && x1 != x0 {
+                        row(y, x1, x1, &mut more);
+                    }
+                }
+            }
+            if !more {
+                return;
             }
         }
     }
@@ -743,7 +767,7 @@ mod tests {
         assert!(wish(&model, standing).direction.y > 0.2);
         // Without the look-ahead it walks on at them.
         let off = SpeedModel {
-            oncoming_horizon_s: 4.0,
+            oncoming_horizon_s: 0.0,
             ..model
         };
         assert!(wish(&off, walking(4.0, -Vec2::X)).direction.y.abs() < 1e-4);
@@ -771,7 +795,7 @@ mod tests {
         // The repulsions alone (no look-ahead for a way past, which also sends each right).
         let radial = SpeedModel {
             step_turn: 0.0,
-            oncoming_horizon_s: 4.0,
+            oncoming_horizon_s: 0.0,
             ..SpeedModel::default()
         };
         let lateral = SpeedModel {

@@ -432,9 +432,9 @@ impl Avoidance {
     /// determine pedestrian behavior and crowd disasters", *PNAS* 108, 6884–6888), heuristic 1:
     ///
     /// - only those walking against the agent count (moving, or standing and facing, within
-    ///   60° of straight at it; the nearest 32 or so) and only ahead of it, within the horizon `H` (the agent's free
-    ///   speed times `oncoming_horizon_s`); with none, or with a wall on the goal's line before
-    ///   the first of them, the goal's direction stands;
+    ///   60° of straight at it; the nearest 32 or so), and only ahead of it within the horizon
+    ///   `H` (its free speed times `oncoming_horizon_s`); with none, or with none on the goal's
+    ///   line before a wall is, the goal's direction stands;
     /// - for each direction `α` within ±60° of the goal's (every 15°), `f(α)` is how far the
     ///   agent walks at its free speed before its body meets one of them (each walking on at
     ///   its velocity) or a wall, at most `H`;

@@ -47,7 +47,8 @@ impl Destination {
 }
 
 /// How far (m) behind a gate's line an agent must be pushed back before the gate counts as not
-/// passed again (so one swaying on the line does not switch back and forth).
+/// passed again (so one swaying on the line does not switch back and forth); and how near the
+/// line, either side, an agent beside the gate's span counts as pushed back out beside it.
 const UNPASS_M: f32 = 0.3;
 
 /// Waypoints walked in order. A waypoint is a point or a **gate**: a segment across the way
@@ -105,8 +106,9 @@ impl Route {
     /// past reached ones; zero once done.
     pub fn direction(&mut self, p: Vec2) -> Vec2 {
         // Pushed back through a gate it had passed (by the crowd at a door or a corridor's
-        // mouth, more than `UNPASS_M` behind its line): the gate is the next waypoint again,
-        // or the agent would head for the one beyond through the wall beside the opening.
+        // mouth): more than `UNPASS_M` behind its line, or within `UNPASS_M` of the line but
+        // beside its span by more than `reach`. The gate is the next waypoint again, or the
+        // agent would head for the one beyond through the wall beside the opening.
         while self.next >= 2 && self.next <= self.waypoints.len() {
             let w = self.waypoints[self.next - 1];
             let behind = w.a != w.b

@@ -544,10 +544,12 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                                 across(exit + dir * 0.5, 1.0),
                                 Segment::point(goal),
                             ],
-                            // Crossed within the gate's inset of its span: an agent
-                            // through a mouth beside its span (0.6 allowed 0.3 m beyond the
-                            // wall's line) heads for the far end past the corner, into it.
-                            GATE_INSET_M,
+                            // A mouth counts as passed only with the body clear of its
+                            // corners (within 0.1 m of the span, under the inset less a
+                            // body's radius, 0.13 m): passed beside it (0.6 allowed 0.3 m
+                            // beyond the wall's line, 0.3 the line itself) the agent heads
+                            // for the far end along the wall, into the mouth's corner.
+                            0.1,
                         )),
                         phase: rng.next(),
                         group,

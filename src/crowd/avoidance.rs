@@ -462,14 +462,13 @@ impl Avoidance {
         let mut near = [(Vec2::ZERO, Vec2::ZERO, 0.0f32); MAX];
         let mut n = 0;
         // Those within H, the nearest first (ring by ring of the grid's cells), at most 32.
-        let reach = horizon;
-        self.for_each_within(me.position, reach, |j| {
+        self.for_each_within(me.position, horizon, |j| {
             if n == MAX {
                 return false;
             }
             let o = agents[j];
             let d = o.position - me.position;
-            if j == i || d.dot(goal) <= 0.0 || d.length_squared() > reach * reach {
+            if j == i || d.dot(goal) <= 0.0 || d.length_squared() > horizon * horizon {
                 return true;
             }
             let way = o.velocity.normalize_or(o.facing);
@@ -502,13 +501,7 @@ impl Avoidance {
                 };
                 f = f.min(t * v0);
             }
-            let mut wall = f32::INFINITY;
-            for &k in walls.near(me.position) {
-                if let Some(t) = walls.segment(k).disc_hit(me.position, dir, me.radius) {
-                    wall = wall.min(t);
-                }
-            }
-            (f, wall)
+            (f, walls.disc_reach(me.position, dir, me.radius))
         };
         // Nobody coming in the way, or a wall before them: the goal's way stands (the model
         // keeps it off the wall).
@@ -516,17 +509,23 @@ impl Avoidance {
         if people >= horizon.min(wall) {
             return goal;
         }
-        // 0, +15°, −15°, … ±60° (right first: positive turns towards `goal.perp()`).
+        // The paper's distance to the point H ahead, turned `keep_right` to the right, after
+        // walking `f` along a direction `a` off the goal's.
+        let cost = |a: f32, f: f32| {
+            horizon * horizon + f * f - 2.0 * horizon * f * (a - model.keep_right).cos()
+        };
+        let free = people.min(wall);
+        let (mut best, mut best_cost, mut best_free) = (goal, cost(0.0, free), free);
+        // Then ±15°, … ±60° (right first: positive turns towards `goal.perp()`).
         let step = 15f32.to_radians();
-        let (mut best, mut best_cost, mut best_free) = (goal, f32::INFINITY, 0.0);
-        for k in [0i32, 1, -1, 2, -2, 3, -3, 4, -4] {
+        for k in [1i32, -1, 2, -2, 3, -3, 4, -4] {
             let a = k as f32 * step;
             let dir = Vec2::from_angle(a).rotate(goal);
             let (people, wall) = free_distance(dir);
             let f = people.min(wall);
-            let cost = horizon * horizon + f * f - 2.0 * horizon * f * (a - model.keep_right).cos();
-            if cost < best_cost - 1e-4 {
-                (best, best_cost, best_free) = (dir, cost, f);
+            let c = cost(a, f);
+            if c < best_cost - 1e-4 {
+                (best, best_cost, best_free) = (dir, c, f);
             }
         }
         // A way aside that ends within half a second (at a wall, or at someone else coming)
@@ -621,15 +620,9 @@ impl Avoidance {
 
     /// [`Avoidance::spacing`] to walls only (needs no index).
     fn wall_spacing(model: &SpeedModel, me: &Pedestrian, walls: &Walls, direction: Vec2) -> f32 {
-        let mut spacing = f32::INFINITY;
+        // How far the body (a disc) walks along the line before it touches a wall.
         let closing = me.velocity.dot(direction).max(0.0);
-        for &k in walls.near(me.position) {
-            // How far the body (a disc) walks along the line before it touches the wall.
-            if let Some(t) = walls.segment(k).disc_hit(me.position, direction, me.radius) {
-                spacing = spacing.min(t - closing * model.anticipation_s);
-            }
-        }
-        spacing
+        walls.disc_reach(me.position, direction, me.radius) - closing * model.anticipation_s
     }
 
     /// Every agent's wish, into `out` (cleared first). Indexes the agents itself.

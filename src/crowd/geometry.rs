@@ -284,6 +284,15 @@ impl Walls {
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 
+    /// How far (m) a disc of radius `r` at `p` walks along the unit `d` before it touches a wall
+    /// within the grid's reach ([`Segment::disc_hit`]); infinite if it touches none.
+    pub fn disc_reach(&self, p: Vec2, d: Vec2, r: f32) -> f32 {
+        self.near(p)
+            .iter()
+            .filter_map(|&k| self.segment(k).disc_hit(p, d, r))
+            .fold(f32::INFINITY, f32::min)
+    }
+
     /// Whether the straight step from `p` to `q` crosses a wall. Checks every segment, so it is
     /// for measuring, not for the inner loop.
     pub fn crossed(&self, p: Vec2, q: Vec2) -> bool {

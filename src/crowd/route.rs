@@ -109,7 +109,7 @@ impl Route {
         // mouth): more than `UNPASS_M` behind its line, or within `UNPASS_M` of the line but
         // beside its span by more than `reach`. The gate is the next waypoint again, or the
         // agent would head for the one beyond through the wall beside the opening.
-        while self.next >= 2 && self.next <= self.waypoints.len() {
+        while self.next >= 2 {
             let w = self.waypoints[self.next - 1];
             let behind = w.a != w.b
                 && Route::crossing(self.waypoints[self.next - 2], w).is_some_and(|n| {

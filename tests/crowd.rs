@@ -220,3 +220,61 @@ fn an_own_posture_mix_sets_the_older_agents_postures() {
     }
     assert!(older > 40, "{older} agents over 60");
 }
+
+#[test]
+fn the_demo_recording_names_each_agents_age_and_free_speed() {
+    // The demo's recording (the crowd app with `RecordPlugin`) writes who walked each track:
+    // ages and free speeds as the crowd's agents and walks have them, not placeholders.
+    let mut app = app(CrowdConfig {
+        agents: 12,
+        half_size: 8.0,
+        ..Default::default()
+    });
+    let dir = std::env::temp_dir().join(format!("agewalk-demo-record-{}", std::process::id()));
+    app.add_plugins(agewalk::crowd::record::RecordPlugin {
+        dir: dir.clone(),
+        keep: 1,
+        fps: 60.0,
+    });
+    for _ in 0..30 {
+        app.update();
+    }
+    let files = app
+        .world()
+        .resource::<agewalk::crowd::record::Recording>()
+        .write()
+        .unwrap();
+    assert!(files.iter().any(|f| f.ends_with("agents.txt")), "{files:?}");
+    let text = std::fs::read_to_string(dir.join("agents.txt")).unwrap();
+    let rows: Vec<Vec<f32>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let mut q = app
+        .world_mut()
+        .query::<(&CrowdAgent, &agewalk::ecs::Walker)>();
+    let walkers: Vec<(u32, f32, f32)> = q
+        .iter(app.world())
+        .map(|(a, w)| (a.index, a.age, w.free_speed()))
+        .collect();
+    assert_eq!(rows.len(), walkers.len());
+    for (id, age, free) in walkers {
+        let row = rows.iter().find(|r| r[0] == id as f32).unwrap();
+        assert!(
+            (row[2] - age).abs() < 0.01,
+            "agent {id}: age {} vs {age}",
+            row[2]
+        );
+        assert!(
+            free > 0.3 && (row[3] - free).abs() < 1e-3,
+            "agent {id}: {row:?} vs {free}"
+        );
+        assert!(
+            row[4] > 0.1 && row[4] < 0.3,
+            "agent {id}: radius {}",
+            row[4]
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -164,7 +164,25 @@ fn the_recording_reads_back_as_the_agents_world_joints() {
     );
     let dir = std::env::temp_dir().join(format!("agewalk-record-{}", std::process::id()));
     let files = record::write(&dir, &out).unwrap();
-    assert_eq!(files.len(), 3, "{files:?}");
+    assert_eq!(files.len(), 4, "{files:?}");
+    // Who walked: one line per agent, its group, age, free speed and radius.
+    let text = std::fs::read_to_string(dir.join("agents.txt")).unwrap();
+    let who: Vec<Vec<f32>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(who.len(), out.ids.len());
+    for (k, row) in who.iter().enumerate() {
+        assert_eq!(row[0], out.ids[k] as f32);
+        assert_eq!(row[1], f32::from(out.groups[k]));
+        assert!((row[2] - out.ages[k]).abs() < 0.01, "{row:?}");
+        assert!(
+            (row[3] - out.free_speeds[k]).abs() < 1e-3 && row[3] > 0.3,
+            "{row:?}"
+        );
+        assert!((row[4] - out.radii[k]).abs() < 1e-3, "{row:?}");
+    }
     // Trajectories: PedPy's header and one line per agent and frame, equal to the tracks.
     let text = std::fs::read_to_string(dir.join("trajectories.txt")).unwrap();
     let mut lines = text.lines();

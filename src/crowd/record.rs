@@ -4,6 +4,8 @@
 //!   `# framerate: F` comment, then one line `id frame x y z` per agent and frame, metres; x, y
 //!   are the ground coordinates (Bevy's X and Z) of the point under the pelvis, z its height
 //!   (the ground's, 0 on flat ground).
+//! - `agents.txt`: one line `id group age free_speed radius` per agent (years, m/s, m): who
+//!   walked each track, so its speed can be set against the age norms without our code.
 //! - `agent_ID.bvh` per kept agent: its walk in world space in the clip's skeleton at the
 //!   agent's size (metres): the root's translation and every joint's local rotation from its
 //!   world joints, so a BVH tool replays exactly what the ECS drew.
@@ -62,6 +64,29 @@ pub fn trajectories_text(out: &Outcome) -> String {
     s
 }
 
+/// The agents' table: one line per agent, its id, group, age (years), free speed (m/s, as its
+/// walk reports it at the end: the age norm at its stature) and body radius (m).
+pub fn agents_text(out: &Outcome) -> String {
+    let mut s = String::with_capacity(128 + out.ids.len() * 32);
+    let _ = writeln!(
+        s,
+        "# id group age/years free_speed/(m/s) radius/m: agewalk agents, the ids of \
+         trajectories.txt"
+    );
+    for (k, id) in out.ids.iter().enumerate() {
+        let at = |v: &[f32]| v.get(k).copied().unwrap_or(f32::NAN);
+        let _ = writeln!(
+            s,
+            "{id} {} {:.2} {:.4} {:.4}",
+            out.groups.get(k).copied().unwrap_or(0),
+            at(&out.ages),
+            at(&out.free_speeds),
+            at(&out.radii)
+        );
+    }
+    s
+}
+
 /// Joints whose local translation strays further than this from their offset (m) get position
 /// channels in the recording.
 const STRETCH_M: f32 = 1e-4;
@@ -100,8 +125,8 @@ pub fn world_clip(skeleton: &Skeleton, fps: f32, poses: &[ModelPose]) -> Result<
     Clip::new(skeleton, 1.0 / fps, rotations, translations)
 }
 
-/// Writes `DIR/trajectories.txt` and `DIR/agent_ID.bvh` for every kept agent; returns the
-/// files written.
+/// Writes `DIR/trajectories.txt`, `DIR/agents.txt` and `DIR/agent_ID.bvh` for every kept
+/// agent; returns the files written.
 pub fn write(dir: &Path, out: &Outcome) -> Result<Vec<PathBuf>, RecordError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
@@ -113,6 +138,9 @@ pub fn write(dir: &Path, out: &Outcome) -> Result<Vec<PathBuf>, RecordError> {
     let mut file = std::fs::File::create(&path).map_err(io(&path))?;
     file.write_all(trajectories_text(out).as_bytes())
         .map_err(io(&path))?;
+    written.push(path);
+    let path = dir.join("agents.txt");
+    std::fs::write(&path, agents_text(out)).map_err(io(&path))?;
     written.push(path);
     for (id, skeleton, poses) in &out.joints {
         let clip = world_clip(skeleton, out.fps, poses)
@@ -144,6 +172,8 @@ pub struct Recording {
     plugin: RecordPlugin,
     /// Per agent id: its track from the frame it was first seen (earlier frames NaN).
     tracks: std::collections::BTreeMap<u32, Vec<Vec3>>,
+    /// Per agent id: its group, age, free speed and body radius as last seen.
+    who: std::collections::BTreeMap<u32, (u8, f32, f32, f32)>,
     joints: std::collections::BTreeMap<u32, (Skeleton, Vec<ModelPose>)>,
     frames: usize,
     written: bool,
@@ -155,6 +185,7 @@ impl bevy::prelude::Plugin for RecordPlugin {
         app.insert_resource(Recording {
             plugin: self.clone(),
             tracks: Default::default(),
+            who: Default::default(),
             joints: Default::default(),
             frames: 0,
             written: false,
@@ -176,19 +207,29 @@ type RecordedAgent<'a> = (
     &'a crate::ecs::WalkerPose,
     Option<&'a super::run::ScenarioAgent>,
     Option<&'a super::CrowdAgent>,
+    Option<&'a crate::ecs::AgeWalk>,
 );
 
 fn gather(
     mut rec: bevy::prelude::ResMut<Recording>,
     agents: bevy::prelude::Query<RecordedAgent>,
     clips: bevy::prelude::Res<bevy::prelude::Assets<crate::ecs::BaseClip>>,
+    dynamics: Option<bevy::prelude::Res<super::CrowdDynamics>>,
 ) {
     let frame = rec.frames;
     let keep = rec.plugin.keep;
-    for (t, w, pose, scenario, crowd) in &agents {
+    let radius = dynamics.map_or(super::BODY_RADIUS_M, |d| d.radius);
+    for (t, w, pose, scenario, crowd, age) in &agents {
         let Some(id) = scenario.map(|s| s.id).or(crowd.map(|c| c.index)) else {
             continue;
         };
+        let years = crowd
+            .map(|c| c.age)
+            .or(age.and_then(|a| a.age()).map(|a| a.years))
+            .unwrap_or(f32::NAN);
+        let group = scenario.map_or(0, |s| s.group);
+        rec.who
+            .insert(id, (group, years, w.free_speed(), radius * w.scale()));
         let p = t.translation;
         let track = rec
             .tracks
@@ -235,6 +276,14 @@ fn write_on_exit(
 }
 
 impl Recording {
+    /// One figure of [`Recording::who`] per recorded agent, in id order.
+    fn who_column<T: Default>(&self, f: impl Fn(&(u8, f32, f32, f32)) -> T) -> Vec<T> {
+        self.tracks
+            .keys()
+            .map(|id| self.who.get(id).map_or_else(T::default, &f))
+            .collect()
+    }
+
     /// Frames gathered.
     pub fn frames(&self) -> usize {
         self.frames
@@ -246,9 +295,9 @@ impl Recording {
         let out = Outcome {
             fps: self.plugin.fps,
             ids: self.tracks.keys().copied().collect(),
-            groups: vec![0; self.tracks.len()],
-            ages: vec![0.0; self.tracks.len()],
-            free_speeds: vec![0.0; self.tracks.len()],
+            groups: self.who_column(|w| w.0),
+            ages: self.who_column(|w| w.1),
+            free_speeds: self.who_column(|w| w.2),
             tracks: self
                 .tracks
                 .values()
@@ -258,7 +307,7 @@ impl Recording {
                     t
                 })
                 .collect(),
-            radii: vec![0.0; self.tracks.len()],
+            radii: self.who_column(|w| w.3),
             joints: self
                 .joints
                 .iter()

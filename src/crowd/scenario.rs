@@ -464,7 +464,11 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
         }
         ScenarioKind::Rimea7 => {
             let n = options.agents.unwrap_or(50).clamp(1, 200);
-            let lane = 0.6;
+            // One lane of its own per agent, 1 m apart: a free walk. At 0.6 m abreast the speed
+            // model's repulsion (8 · e^(−2.6) = 0.59 of the wish from a neighbour beside) slowed
+            // agents passing a slower neighbour by up to 5.4 % (seeds 1–7), which measured the
+            // interaction, not the free speed; at 1 m the worst is 0.3–0.4 %.
+            let lane = 1.0;
             let width = n as f32 * lane;
             scene.walls = vec![
                 Segment::new(Vec2::new(-5.0, -lane), Vec2::new(45.0, -lane)),

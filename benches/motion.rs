@@ -10,6 +10,10 @@
 //! - `deform_four`: the runtime deformation (sample → scale → bend → FK) of four agents of
 //!   different postures and phases: `scalar` (four `deform_model` calls) against `lanes` (one
 //!   `deform_model_lanes` call, one agent per SIMD lane), the same poses;
+//! - `leg_ik`: the stance lock's two-bone leg IK on 64 deformed poses of the shipped walk, each
+//!   ankle moved by 0.1–20 mm as the lock's holds move it: `f32` (the runtime's solve) against
+//!   `f64_reference` (the law of cosines in `f64`, the solve it replaced), both after
+//!   `copy_only` (restoring the pose, the part of each that is not IK);
 //! - `clip_load`: reading the shipped clip and cutting its base cycle (what a loaded clip needs
 //!   before the first agent walks), and the whole asset with its age-model calibration.
 //!
@@ -28,7 +32,8 @@ use agewalk::age::{
 };
 use agewalk::locomotion::{FootLock, LockInput, WalkGenerator};
 use agewalk::motion::cycle::{CycleParams, GaitCycle};
-use agewalk::motion::{LoadOptions, ModelPose, Pose, bvh, forward_kinematics};
+use agewalk::motion::ik::{two_bone_ik, two_bone_ik_reference};
+use agewalk::motion::{LoadOptions, ModelPose, Pose, Side, bvh, forward_kinematics};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::{Quat, Vec3};
 
@@ -250,6 +255,61 @@ fn deform_four(c: &mut Criterion) {
     group.finish();
 }
 
+fn leg_ik(c: &mut Criterion) {
+    let g = generator();
+    let (base, d) = (&g.base, &g.deformer);
+    let mut prepared = PreparedDeform::default();
+    d.prepare(&AgeParams::default(), &mut prepared);
+    let mut ms = ModelScratch::default();
+    // Deformed poses through the cycle, each with a side and a target a little off its ankle.
+    let cases: Vec<(ModelPose, Side, Vec3)> = (0..64)
+        .map(|i| {
+            let mut m = ModelPose::default();
+            let phase = i as f32 / 64.0;
+            d.deform_model(base, phase, &prepared, JointSet::NoFingers, &mut ms, &mut m);
+            let side = if i % 2 == 0 { Side::Left } else { Side::Right };
+            let ankle = m.positions[base.joints().side(side).ankle];
+            let size = [1e-4, 1e-3, 5e-3, 2e-2][i % 4];
+            let dir = Vec3::new((i as f32 * 0.7).sin(), (i as f32 * 1.3).cos(), 0.5).normalize();
+            (m, side, ankle + dir * size)
+        })
+        .collect();
+    let mut work = cases[0].0.clone();
+    let axis = d.flexion_axis();
+    let restore = |work: &mut ModelPose, m: &ModelPose| {
+        work.positions.copy_from_slice(&m.positions);
+        work.rotations.copy_from_slice(&m.rotations);
+    };
+    let mut group = c.benchmark_group("leg_ik");
+    group.bench_function("copy_only", |b| {
+        b.iter(|| {
+            for (m, _, _) in &cases {
+                restore(&mut work, m);
+                black_box(&work);
+            }
+        });
+    });
+    group.bench_function("f32", |b| {
+        b.iter(|| {
+            for (m, side, target) in &cases {
+                restore(&mut work, m);
+                two_bone_ik(&mut work, base.leg_chain(*side), black_box(*target), axis);
+                black_box(&work);
+            }
+        });
+    });
+    group.bench_function("f64_reference", |b| {
+        b.iter(|| {
+            for (m, side, target) in &cases {
+                restore(&mut work, m);
+                two_bone_ik_reference(&mut work, base.leg_chain(*side), black_box(*target), axis);
+                black_box(&work);
+            }
+        });
+    });
+    group.finish();
+}
+
 fn clip_load(c: &mut Criterion) {
     let path = agewalk::asset_path(agewalk::SHIPPED_CLIP);
     let text = std::fs::read_to_string(&path).unwrap();
@@ -268,5 +328,13 @@ fn clip_load(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, parse, fk, pose_pipeline, deform_four, clip_load);
+criterion_group!(
+    benches,
+    parse,
+    fk,
+    pose_pipeline,
+    deform_four,
+    leg_ik,
+    clip_load
+);
 criterion_main!(benches);

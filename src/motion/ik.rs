@@ -54,9 +54,57 @@ fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
 /// its angle). Works on the model pose directly: the thigh's and shank's joints are turned
 /// rigidly and the foot's joints carried, so no forward kinematics has to follow. A target out of
 /// reach is approached as far as the bones allow.
+///
+/// The solve is in `f32`, with the knee's height off the hip–target line from a factored form
+/// of the law of cosines (`la² − x² = (la + x)(lb − la + d)(la + lb − d) / 2d`), which keeps its
+/// precision near a straight knee where `sqrt(1 − cos²)` loses it; [`two_bone_ik_reference`]
+/// is the same solve in `f64` by the cosine form, which the tests hold it to (0.01 mm).
 pub fn two_bone_ik(model: &mut ModelPose, chain: &LegChain, target: Vec3, fallback_normal: Vec3) {
     let [root, mid, end] = chain.joints;
-    // In f64: near a straight knee the law of cosines loses a few tenths of a millimetre in f32.
+    let (h, k) = (model.positions[root], model.positions[mid]);
+    let (thigh, shank) = (k - h, model.positions[end] - k);
+    let (la, lb) = (thigh.length(), shank.length());
+    let to_target = target - h;
+    if la < 1e-6 || lb < 1e-6 || !to_target.is_finite() {
+        return;
+    }
+    // Divisions and square roots are the solve's latency: each is taken once, as a reciprocal.
+    let len = to_target.length();
+    let dir = if len > 1e-12 {
+        to_target * len.recip()
+    } else {
+        Vec3::NEG_Y
+    };
+    let d = len.clamp((la - lb).abs() + 1e-5, la + lb - 1e-5);
+    // Bend towards where the knee is now, off the hip–target line. The second projection takes
+    // out what rounding leaves along the line (a share of it when the knee is nearly straight).
+    let off = thigh - dir * thigh.dot(dir);
+    let off = off - dir * off.dot(dir);
+    let off2 = off.length_squared();
+    let perp = if off2 > 1e-12 {
+        off * off2.sqrt().recip()
+    } else {
+        fallback_normal.cross(dir).normalize_or(Vec3::Z)
+    };
+    // The knee at `x` along the line and `y` off it: every factor of y² is positive (d is
+    // clamped inside the triangle inequality), each a sum of lengths without cancellation.
+    let half_inv_d = 0.5 / d;
+    let x = (la * la - lb * lb + d * d) * half_inv_d;
+    let y2 = (la + x) * (lb - la + d) * (la + lb - d) * half_inv_d;
+    let k_new = h + dir * x + perp * y2.max(0.0).sqrt();
+    let t_new = h + dir * d;
+    turn_leg(model, chain, k_new, t_new, [la.recip(), lb.recip()]);
+}
+
+/// [`two_bone_ik`] solved in `f64` by the law of cosines: the readable reference the `f32`
+/// solve is tested and benchmarked against (same interface, same result within 0.01 mm).
+pub fn two_bone_ik_reference(
+    model: &mut ModelPose,
+    chain: &LegChain,
+    target: Vec3,
+    fallback_normal: Vec3,
+) {
+    let [root, mid, end] = chain.joints;
     let (h, k, a) = (
         model.positions[root].as_dvec3(),
         model.positions[mid].as_dvec3(),
@@ -71,7 +119,6 @@ pub fn two_bone_ik(model: &mut ModelPose, chain: &LegChain, target: Vec3, fallba
     let d = to_target
         .length()
         .clamp((la - lb).abs() + 1e-5, la + lb - 1e-5);
-    // Bend towards where the knee is now, off the hip–target line.
     let off = (k - h) - dir * (k - h).dot(dir);
     let perp = if off.length_squared() > 1e-14 {
         off.normalize()
@@ -82,30 +129,43 @@ pub fn two_bone_ik(model: &mut ModelPose, chain: &LegChain, target: Vec3, fallba
     let sin_hip = (1.0 - cos_hip * cos_hip).max(0.0).sqrt();
     let k_new = h + la * (dir * cos_hip + perp * sin_hip);
     let t_new = h + dir * d;
+    let inv = [la.recip() as f32, lb.recip() as f32];
+    turn_leg(model, chain, k_new.as_vec3(), t_new.as_vec3(), inv);
+}
 
-    // The new joint positions are settled (in f64); the turns that take the bones there are
-    // accurate enough in f32 (1e-7 rad: a fraction of a micrometre at the foot). Model
-    // rotations are rebuilt every frame, so the products need no renormalising.
-    let (h32, k32) = (h.as_vec3(), k.as_vec3());
-    let (kn32, tn32) = (k_new.as_vec3(), t_new.as_vec3());
-    let thigh = (k32 - h32).normalize();
-    let r1 = rotation_arc(thigh, (kn32 - h32).normalize());
-    let shank = (r1 * (a.as_vec3() - k32)).normalize();
-    let r2 = rotation_arc(shank, (tn32 - kn32).normalize());
+/// Turns the thigh so the knee goes to `k_new` and the shank so the ankle goes towards `t_new`,
+/// carrying every joint of the chain: the thigh's and shank's joints rigidly, the foot's moved
+/// with the ankle, unturned. `inv_lengths` are the reciprocal lengths of thigh and shank (the
+/// new bones have them by construction). The turns are accurate in `f32` (1e-7 rad: a fraction
+/// of a micrometre at the foot); model rotations are rebuilt every frame, so the products need
+/// no renormalising.
+fn turn_leg(
+    model: &mut ModelPose,
+    chain: &LegChain,
+    k_new: Vec3,
+    t_new: Vec3,
+    inv_lengths: [f32; 2],
+) {
+    let [root, mid, end] = chain.joints;
+    let [inv_la, inv_lb] = inv_lengths;
+    let (h, k) = (model.positions[root], model.positions[mid]);
+    let r1 = rotation_arc((k - h) * inv_la, (k_new - h) * inv_la);
+    let shank = r1 * ((model.positions[end] - k) * inv_lb);
+    let r2 = rotation_arc(shank, (t_new - k_new) * inv_lb);
     let r21 = r2 * r1;
     model.rotations[root] = r1 * model.rotations[root];
     for &j in &chain.upper {
-        model.positions[j] = h32 + r1 * (model.positions[j] - h32);
+        model.positions[j] = h + r1 * (model.positions[j] - h);
         model.rotations[j] = r1 * model.rotations[j];
     }
-    model.positions[mid] = kn32;
+    model.positions[mid] = k_new;
     model.rotations[mid] = r21 * model.rotations[mid];
     for &j in &chain.lower {
-        model.positions[j] = kn32 + r21 * (model.positions[j] - k32);
+        model.positions[j] = k_new + r21 * (model.positions[j] - k);
         model.rotations[j] = r21 * model.rotations[j];
     }
     let a_old = model.positions[end];
-    let a_new = kn32 + r21 * (a_old - k32);
+    let a_new = k_new + r21 * (a_old - k);
     model.positions[end] = a_new;
     let shift = a_new - a_old;
     for &j in &chain.below {
@@ -246,6 +306,88 @@ mod tests {
             let miss = (moved.positions[3] - target).length();
             assert!(miss < 2e-6, "{d:?}: missed by {miss}");
         }
+    }
+
+    #[test]
+    fn the_f32_solve_equals_the_f64_reference_also_near_a_straight_knee() {
+        // Knees from straight (0) to deeply bent, targets from a hundredth of a millimetre away
+        // to out of reach, in every direction: the fast solve puts every joint where the f64
+        // reference does, to 0.01 mm (the cosine form in f32 misses that near a straight knee:
+        // 0.015 mm at the first case).
+        let s = leg();
+        let chain = LegChain::new(&s, [1, 2, 3]);
+        let mut seed = 0x2545_f491_u32;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            seed as f32 / u32::MAX as f32
+        };
+        let (mut worst, mut worst_turn, mut near_straight, mut straight) = (0.0_f32, 0.0_f32, 0, 0);
+        for case in 0..4000 {
+            let mut pose = Pose::rest(&s);
+            pose.rotations[1] = Quat::from_euler(
+                glam::EulerRot::XYZ,
+                next() - 0.5,
+                next() - 0.5,
+                0.5 * (next() - 0.5),
+            );
+            let bend = match case % 4 {
+                0 => 0.0,
+                1 => 0.02 + 0.05 * next(),
+                2 => 0.1 * next(),
+                _ => 2.0 * next(),
+            };
+            pose.rotations[2] = Quat::from_rotation_x(-bend);
+            let mut m = ModelPose::default();
+            forward_kinematics(&s, &pose, &mut m);
+            let dir = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5);
+            let size = [1e-5, 1e-3, 0.03, 0.3][case / 4 % 4];
+            let target = m.positions[3] + dir * size;
+            if (target - m.positions[1]).length() > 0.899 {
+                near_straight += 1;
+            }
+            let (mut fast, mut slow) = (m.clone(), m.clone());
+            two_bone_ik(&mut fast, &chain, target, Vec3::X);
+            two_bone_ik_reference(&mut slow, &chain, target, Vec3::X);
+            // How far the knee is off the hip–target line: below 5 mm (a knee within about
+            // 1.3° of straight) the bending plane is rounding noise in either solve, and only
+            // the reach is compared (no walk locks a leg that straight).
+            let (h, line) = (m.positions[1], (target - m.positions[1]).normalize());
+            let thigh = m.positions[2] - h;
+            if (thigh - line * thigh.dot(line)).length() < 5e-3 {
+                let reached = |p: &ModelPose| (p.positions[3] - h).length();
+                let e = (reached(&fast) - reached(&slow)).abs();
+                assert!(e < 1e-5, "case {case}: reach {e} m apart");
+                for p in [&fast, &slow] {
+                    assert!(((p.positions[2] - p.positions[1]).length() - 0.45).abs() < 1e-5);
+                    assert!(((p.positions[3] - p.positions[2]).length() - 0.45).abs() < 1e-5);
+                }
+                straight += 1;
+                continue;
+            }
+            for j in 0..s.len() {
+                let e = (fast.positions[j] - slow.positions[j]).length();
+                assert!(e < 1e-5, "case {case}, joint {j}: {e} m apart");
+                worst = worst.max(e);
+                let (q, r) = (fast.rotations[j], slow.rotations[j]);
+                let turn = 2.0 * (q - r * q.dot(r).signum()).length(); // rad, for small turns
+                assert!(
+                    turn < 5e-5,
+                    "case {case}, joint {j}: turned {turn} rad apart"
+                );
+                worst_turn = worst_turn.max(turn);
+            }
+        }
+        assert!(
+            near_straight > 200,
+            "only {near_straight} targets near full reach"
+        );
+        assert!(
+            straight < 1500,
+            "{straight} of 4000 cases with a straight knee"
+        );
+        eprintln!("worst joint difference {worst:e} m, {worst_turn:e} rad; {straight} straight");
     }
 
     #[test]

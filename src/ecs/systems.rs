@@ -314,9 +314,15 @@ pub fn advance_phase(
         if w.phase.to_bits() != w.phase_written.to_bits() {
             w.phase_acc = f64::from(w.phase);
         }
-        w.phase_acc = (w.phase_acc
-            + f64::from(dt) * f64::from(tempo) / f64::from(cycle.duration()))
-        .rem_euclid(1.0);
+        let acc = w.phase_acc + f64::from(dt) * f64::from(tempo) / f64::from(cycle.duration());
+        // `rem_euclid(1.0)` bit for bit: a step past 1 comes back by 1 exactly (as `fmod` does).
+        w.phase_acc = if (0.0..1.0).contains(&acc) {
+            acc
+        } else if (1.0..2.0).contains(&acc) {
+            acc - 1.0
+        } else {
+            acc.rem_euclid(1.0)
+        };
         let phase = w.phase_acc as f32;
         let phase = if phase < 1.0 { phase } else { 0.0 };
         // Coming to rest, the cadence stops in double support: a phase that would lift a foot
@@ -534,8 +540,7 @@ fn follow_stride(w: &mut Walker, cycle: &GaitCycle, phase: f32, stride: f32) {
 }
 
 fn wrap_angle(a: f32) -> f32 {
-    let a = if a.is_finite() { a } else { 0.0 };
-    (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
+    crate::locomotion::wrap_angle(if a.is_finite() { a } else { 0.0 })
 }
 
 /// The heading (radians about +Y, 0 along +Z) of a rotation: the turn about +Y of its forward.

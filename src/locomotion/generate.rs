@@ -3,7 +3,7 @@
 
 use glam::{Quat, Vec3};
 
-use super::PivotSelector;
+use super::{PivotSelector, wrap_angle};
 use crate::age::{AgeParams, Deformer, JointSet, ModelScratch, PreparedDeform};
 use crate::motion::clip::Clip;
 use crate::motion::contact::Support;
@@ -88,10 +88,6 @@ impl Fade {
             ..self
         }
     }
-}
-
-fn wrap(a: f32) -> f32 {
-    (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
 }
 
 /// The yaw (radians about +Y, 0 along +Z) of a foot in a model pose: the direction from its heel
@@ -219,6 +215,9 @@ pub struct FootLock {
     anchor: Vec3,
     offset: Vec3,
     heading: Quat,
+    /// The yaw of `heading` (rad; [`yaw_of`]), kept beside it: the foot-yaw hold needs it each
+    /// frame, and the heading changes only when the body turns.
+    heading_yaw: f32,
     held: [Option<(Support, Vec3)>; 2],
     /// Per foot: its IK hold (while planted, the displacement and its rate; after it lifts,
     /// fading out over [`RELEASE_S`]).
@@ -260,6 +259,7 @@ impl FootLock {
             anchor: Vec3::ZERO,
             offset,
             heading,
+            heading_yaw: yaw_of(heading),
             held: [None; 2],
             release: [Fade::default(); 2],
             handover: Fade::default(),
@@ -296,7 +296,10 @@ impl FootLock {
     /// Turns the body; the next [`FootLock::apply`] keeps the planted foot where it is, so the
     /// turn happens about it.
     pub fn set_heading(&mut self, heading: Quat) {
-        self.heading = heading;
+        if heading != self.heading {
+            self.heading = heading;
+            self.heading_yaw = yaw_of(heading);
+        }
     }
 
     /// The world position of a model-space point.
@@ -323,6 +326,7 @@ impl FootLock {
         let map = |p: Vec3| centre + turn * (p - centre) + shift;
         self.offset = map(self.offset);
         self.heading = (turn * self.heading).normalize();
+        self.heading_yaw = yaw_of(self.heading);
         self.anchor = map(self.anchor);
         for held in self.held.iter_mut().flatten() {
             held.1 = map(held.1);
@@ -336,7 +340,7 @@ impl FootLock {
         }
         let angle = yaw_of(turn);
         for y in self.yaw.iter_mut().flatten() {
-            *y = wrap(*y + angle);
+            *y = wrap_angle(*y + angle);
         }
     }
 
@@ -346,14 +350,13 @@ impl FootLock {
     /// correction fades out. Runs on the deformed pose before anything else is locked.
     fn hold_foot_yaw(&mut self, input: &LockInput, model: &mut ModelPose) {
         let base = input.base;
-        let heading = yaw_of(self.heading);
+        let heading = self.heading_yaw;
         for (i, side) in Side::BOTH.into_iter().enumerate() {
-            let here = foot_yaw(base, model, side);
             // Always about the heel point: the same centre before and after a heel-to-toe
             // switch and into the release, so the foot's place never jumps when it changes.
             let turn = match (input.support[i], self.yaw[i]) {
                 (Some(_), Some(held)) => {
-                    let c = wrap(held - heading - here);
+                    let c = wrap_angle(held - heading - foot_yaw(base, model, side));
                     let last = self.yaw_release[i].start.x;
                     let rate = if input.dt > 0.0 {
                         (c - last) / input.dt
@@ -364,7 +367,7 @@ impl FootLock {
                     c
                 }
                 (Some(_), None) => {
-                    self.yaw[i] = Some(wrap(here + heading));
+                    self.yaw[i] = Some(wrap_angle(foot_yaw(base, model, side) + heading));
                     self.yaw_release[i] = Fade::default();
                     0.0
                 }
@@ -694,7 +697,10 @@ fn turn_to_height(v: Vec3, axis: Vec3, want: f32) -> Option<f32> {
     }
     let w = x.asin();
     let phi = ay.atan2(by);
-    let (t1, t2) = (wrap(w - phi), wrap(std::f32::consts::PI - w - phi));
+    let (t1, t2) = (
+        wrap_angle(w - phi),
+        wrap_angle(std::f32::consts::PI - w - phi),
+    );
     Some(if t1.abs() <= t2.abs() { t1 } else { t2 })
 }
 
@@ -822,10 +828,10 @@ fn lift_toe_tip(
     }
     let want = ((floor - p.y - along.y) / r).clamp(-1.0, 1.0).asin();
     let phi = ay.atan2(by);
-    let wrap = |x: f32| {
-        (x + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
-    };
-    let (t1, t2) = (wrap(want - phi), wrap(std::f32::consts::PI - want - phi));
+    let (t1, t2) = (
+        wrap_angle(want - phi),
+        wrap_angle(std::f32::consts::PI - want - phi),
+    );
     let theta = if t1.abs() <= t2.abs() { t1 } else { t2 };
     let turn = Quat::from_axis_angle(a, theta);
     model.rotations[toe] = turn * model.rotations[toe];

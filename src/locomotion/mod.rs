@@ -20,6 +20,25 @@ pub use generate::{FootLock, LockInput, WalkGenerator, generate_walk};
 use crate::motion::contact::Support;
 use crate::motion::roles::Side;
 
+/// An angle (rad) wrapped into [−π, π): `(a + π).rem_euclid(2π) − π` bit for bit, without a
+/// floating-point remainder where `a + π` is within one turn of [0, 2π) (the differences of
+/// wrapped angles the walk takes): `fmod` is exact there, so the remainder is the sum or
+/// difference itself. Non-finite in, non-finite out.
+pub(crate) fn wrap_angle(a: f32) -> f32 {
+    use std::f32::consts::{PI, TAU};
+    let s = a + PI;
+    let r = if (0.0..TAU).contains(&s) {
+        s
+    } else if s > -TAU && s < 0.0 {
+        s + TAU
+    } else if (TAU..2.0 * TAU).contains(&s) {
+        s - TAU
+    } else {
+        s.rem_euclid(TAU)
+    };
+    r - PI
+}
+
 /// In double support the other foot takes the body over when its support point moves slower
 /// than this fraction of the pivot's (in the source capture).
 pub const SWITCH_RATIO: f32 = 0.7;
@@ -108,6 +127,27 @@ impl PivotSelector {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wrap_angle_is_the_remainder_formula_bit_for_bit() {
+        use std::f32::consts::{PI, TAU};
+        let formula = |a: f32| (a + PI).rem_euclid(TAU) - PI;
+        let mut edges = vec![-PI, PI, -TAU - PI, TAU - PI, 3.0 * PI, -3.0 * PI, 0.0, -0.0];
+        edges.extend([1e-8, -1e-8, 100.0, -1e5, 7.0 * PI, f32::MAX, f32::MIN]);
+        for e in edges.clone() {
+            edges.extend([e.next_up(), e.next_down()]);
+        }
+        edges.extend((0..200_000).map(|i| -5.0 * TAU + i as f32 * (10.0 * TAU / 200_000.0)));
+        for a in edges {
+            let (fast, slow) = (wrap_angle(a), formula(a));
+            assert_eq!(
+                fast.to_bits(),
+                slow.to_bits(),
+                "{a:e}: {fast:e} vs {slow:e}"
+            );
+        }
+        assert!(wrap_angle(f32::NAN).is_nan() && wrap_angle(f32::INFINITY).is_nan());
+    }
 
     #[test]
     fn switches_to_the_stiller_foot_when_the_pivot_lifts_and_on_heel_off() {

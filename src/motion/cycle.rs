@@ -172,7 +172,7 @@ impl PhaseInterval {
 
     /// Length as a fraction of the cycle.
     pub fn length(&self) -> f32 {
-        (self.end - self.start).rem_euclid(1.0)
+        rem_unit(self.end - self.start)
     }
 }
 
@@ -608,7 +608,7 @@ impl GaitCycle {
             end: stance.start,
         };
         let len = swing.length();
-        (len > 0.0).then(|| ((phase - swing.start).rem_euclid(1.0) / len).clamp(0.0, 1.0))
+        (len > 0.0).then(|| (rem_unit(phase - swing.start) / len).clamp(0.0, 1.0))
     }
 
     /// The support of one foot at `phase` (wrapped into [0, 1)), `None` in swing.
@@ -702,6 +702,19 @@ pub fn wrap_phase(phase: f32) -> f32 {
     }
 }
 
+/// `d.rem_euclid(1.0)`, bit for bit, without a floating-point remainder for `d` in [−1, 1)
+/// (a difference of two phases): `fmod` returns such a `d` itself.
+#[inline]
+fn rem_unit(d: f32) -> f32 {
+    if (0.0..1.0).contains(&d) {
+        d
+    } else if d > -1.0 && d < 0.0 {
+        d + 1.0
+    } else {
+        d.rem_euclid(1.0)
+    }
+}
+
 fn side_index(side: Side) -> usize {
     match side {
         Side::Left => 0,
@@ -763,4 +776,29 @@ fn choose_cycle(c: &Contacts) -> Result<(usize, usize), CycleError> {
             right.len()
         ))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rem_unit;
+
+    #[test]
+    fn rem_unit_is_rem_euclid_bit_for_bit() {
+        let mut edges = vec![
+            -1.0_f32, 1.0, 0.0, -0.0, 0.5, -0.5, 2.0, -2.0, 1e-9, -1e-9, 7.25,
+        ];
+        for e in edges.clone() {
+            edges.extend([e.next_up(), e.next_down()]);
+        }
+        edges.extend((0..100_000).map(|i| -3.0 + i as f32 * 6e-5));
+        for d in edges {
+            let (fast, slow) = (rem_unit(d), d.rem_euclid(1.0));
+            assert_eq!(
+                fast.to_bits(),
+                slow.to_bits(),
+                "{d:e}: {fast:e} vs {slow:e}"
+            );
+        }
+        assert!(rem_unit(f32::NAN).is_nan());
+    }
 }

@@ -38,6 +38,12 @@ pub struct PlantCheckParams {
     /// Plants that begin within this time of a point's first frame are not counted, while its
     /// lowest height is still being found (s). Default 1.2, a little over a gait cycle.
     pub warmup_s: f32,
+    /// Plants that end within this time of a point's first frame are judged only once it has
+    /// passed (or at [`PlantCheck::finish`]), by the lowest height known then (s). Default 4:
+    /// a foot spawned in mid-swing into a jam creeps at a third of the cadence, so it may hover
+    /// slowly just above the floor for a while before it first lands, lower; judged by the
+    /// lowest height known at the time, that hover counted as a plant sliding 3 mm a frame.
+    pub settle_s: f32,
 }
 
 impl Default for PlantCheckParams {
@@ -48,6 +54,7 @@ impl Default for PlantCheckParams {
             min_plant_s: 0.1,
             trim_s: 0.035,
             warmup_s: 1.2,
+            settle_s: 4.0,
         }
     }
 }
@@ -103,6 +110,10 @@ impl PlantReport {
     }
 }
 
+/// A run of planted frames (positions and time steps), its first frame and whether it began
+/// within the warm-up.
+type PendingRun = (Vec<(Vec3, f32)>, u64, bool);
+
 #[derive(Clone, Debug, Default)]
 struct Track {
     lowest: f32,
@@ -115,6 +126,9 @@ struct Track {
     seen_s: f32,
     /// The current run began within the warm-up.
     run_in_warmup: bool,
+    /// Runs that ended within [`PlantCheckParams::settle_s`], waiting to be judged: each with
+    /// its first frame and whether it began within the warm-up.
+    pending: Vec<PendingRun>,
 }
 
 /// The plant check of one walker (or any set of points moving together): see the module docs.
@@ -157,7 +171,12 @@ impl PlantCheck {
                 continue;
             }
             let t = &mut self.tracks[i];
+            let settling = t.seen_s < self.params.settle_s;
             t.seen_s += dt;
+            if settling && t.seen_s >= self.params.settle_s {
+                self.judge_pending(i);
+            }
+            let t = &mut self.tracks[i];
             let speed = t.last.map_or(f32::INFINITY, |q| {
                 glam::Vec2::new(p.x - q.x, p.z - q.z).length() / dt
             });
@@ -182,6 +201,7 @@ impl PlantCheck {
     pub fn reset_ground(&mut self) {
         for i in 0..self.tracks.len() {
             self.close(i);
+            self.judge_pending(i);
             self.tracks[i].lowest = f32::INFINITY;
             self.tracks[i].last = None;
             self.tracks[i].seen_s = 0.0;
@@ -192,6 +212,7 @@ impl PlantCheck {
     pub fn finish(&mut self) -> PlantReport {
         for i in 0..self.tracks.len() {
             self.close(i);
+            self.judge_pending(i);
         }
         self.report()
     }
@@ -207,17 +228,42 @@ impl PlantCheck {
         r
     }
 
+    /// Ends point `i`'s run of planted frames: judged now, or kept to be judged once the
+    /// point's lowest height has settled.
     fn close(&mut self, i: usize) {
-        let mut run = std::mem::take(&mut self.tracks[i].run);
+        let t = &mut self.tracks[i];
+        if t.seen_s < self.params.settle_s && !t.run.is_empty() {
+            let run = t.run.clone();
+            t.run.clear();
+            t.pending.push((run, t.run_start, t.run_in_warmup));
+            return;
+        }
+        let mut run = std::mem::take(&mut t.run);
+        let (start, in_warmup) = (t.run_start, t.run_in_warmup);
+        self.judge(i, &mut run, start, in_warmup);
+        // Keep the buffer's allocation.
+        run.clear();
+        self.tracks[i].run = run;
+    }
+
+    /// Judges point `i`'s runs kept while its lowest height settled.
+    fn judge_pending(&mut self, i: usize) {
+        for (mut run, start, in_warmup) in std::mem::take(&mut self.tracks[i].pending) {
+            self.judge(i, &mut run, start, in_warmup);
+        }
+    }
+
+    /// Measures one ended run of point `i` (first frame `run_start`) if it is a plant.
+    fn judge(&mut self, i: usize, run: &mut Vec<(Vec3, f32)>, run_start: u64, in_warmup: bool) {
         // The ends of the run judged again by the lowest height known now.
         let low = self.tracks[i].lowest + self.params.height_m;
         let lead = run.iter().take_while(|r| r.0.y > low).count();
         let tail = run[lead..].iter().rev().take_while(|r| r.0.y > low).count();
         run.truncate(run.len() - tail);
         run.drain(..lead);
-        self.tracks[i].run_start += lead as u64;
+        let run_start = run_start + lead as u64;
         let duration: f32 = run.iter().map(|r| r.1).sum();
-        if run.len() >= 2 && duration >= self.params.min_plant_s && !self.tracks[i].run_in_warmup {
+        if run.len() >= 2 && duration >= self.params.min_plant_s && !in_warmup {
             let mean_dt = duration / run.len() as f32;
             let trim = (self.params.trim_s / mean_dt).ceil() as usize;
             if run.len() > 2 * trim + 1 {
@@ -225,7 +271,7 @@ impl PlantCheck {
                 let start = core[0].0;
                 let flat = |a: Vec3, b: Vec3| glam::Vec2::new(a.x - b.x, a.z - b.z).length();
                 self.report.plants += 1;
-                let first = self.tracks[i].run_start + trim as u64;
+                let first = run_start + trim as u64;
                 for (k, w) in core.windows(2).enumerate() {
                     let slide = flat(w[1].0, w[0].0);
                     if w[1].1 > 0.0 && slide / w[1].1 > self.report.worst_slide_mps {
@@ -239,9 +285,6 @@ impl PlantCheck {
                 }
             }
         }
-        // Keep the buffer's allocation.
-        run.clear();
-        self.tracks[i].run = run;
     }
 }
 
@@ -341,6 +384,47 @@ mod tests {
         // The descents are not planted frames; the creep is measured.
         assert_eq!(r.plants, 2, "{r:?}");
         assert!((r.worst_slide_m - 0.001).abs() < 1e-5, "{r:?}");
+    }
+
+    #[test]
+    fn a_first_swing_that_hovers_before_it_lands_is_no_plant() {
+        // A foot spawned in mid-swing into a jam: it swings 28 mm up (0.6 m/s) until past the
+        // warm-up, then creeps there for 0.4 s at 2.5 mm a frame (0.15 m/s, under the skate
+        // speed), lifts, and first lands at 7 mm, where it stays. Judged by the lowest height
+        // known when it ended, the hover would be a plant sliding 2.5 mm a frame; judged once
+        // the point's height has settled, it is a swing.
+        let dt = 1.0 / 60.0;
+        let mut heel = Vec::new();
+        let mut x = 0.0f32;
+        for f in 0..(84 + 24) {
+            x += if f < 84 { 0.01 } else { 0.0025 };
+            heel.push(Vec3::new(0.0, 0.028, x));
+        }
+        heel.extend((0..20).map(|k| Vec3::new(0.0, 0.028 + 0.002 * k as f32, x)));
+        heel.extend((0..20).map(|k| Vec3::new(0.0, 0.066 - 0.003 * k as f32, x + 0.01 * k as f32)));
+        heel.extend((0..60).map(|_| Vec3::new(0.0, 0.007, x + 0.2)));
+        let run = |settle_s: f32| {
+            let mut c = PlantCheck::new(
+                1,
+                PlantCheckParams {
+                    settle_s,
+                    ..PlantCheckParams::default()
+                },
+            );
+            for &h in &heel {
+                c.push(dt, &[h]);
+            }
+            c.finish()
+        };
+        let r = run(PlantCheckParams::default().settle_s);
+        assert!(
+            r.worst_slide_m < 1e-6,
+            "the hover counted as a plant: {r:?}"
+        );
+        assert_eq!(r.plants, 1, "the landing is a plant: {r:?}");
+        // Judged at once, the hover is a plant that slides.
+        let at_once = run(0.0);
+        assert!((at_once.worst_slide_m - 0.0025).abs() < 1e-4, "{at_once:?}");
     }
 
     #[test]

@@ -289,24 +289,22 @@ fn leg_ik(c: &mut Criterion) {
             }
         });
     });
-    group.bench_function("f32", |b| {
-        b.iter(|| {
-            for (m, side, target) in &cases {
-                restore(&mut work, m);
-                two_bone_ik(&mut work, base.leg_chain(*side), black_box(*target), axis);
-                black_box(&work);
-            }
+    type Ik = fn(&mut ModelPose, &agewalk::motion::ik::LegChain, Vec3, Vec3);
+    let solves: [(&str, Ik); 2] = [
+        ("f32", two_bone_ik),
+        ("f64_reference", two_bone_ik_reference),
+    ];
+    for (name, solve) in solves {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                for (m, side, target) in &cases {
+                    restore(&mut work, m);
+                    solve(&mut work, base.leg_chain(*side), black_box(*target), axis);
+                    black_box(&work);
+                }
+            });
         });
-    });
-    group.bench_function("f64_reference", |b| {
-        b.iter(|| {
-            for (m, side, target) in &cases {
-                restore(&mut work, m);
-                two_bone_ik_reference(&mut work, base.leg_chain(*side), black_box(*target), axis);
-                black_box(&work);
-            }
-        });
-    });
+    }
     group.finish();
 }
 

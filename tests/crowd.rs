@@ -1,6 +1,8 @@
 //! The headless crowd: spawning from an age mix, steering to goals around each other, re-ageing in
 //! place, changing the count.
 
+mod common;
+
 use std::sync::OnceLock;
 
 use agewalk::crowd::{AgeMix, CrowdAgent, CrowdConfig, CrowdPlugin};
@@ -246,11 +248,7 @@ fn the_demo_recording_names_each_agents_age_and_free_speed() {
         .unwrap();
     assert!(files.iter().any(|f| f.ends_with("agents.txt")), "{files:?}");
     let text = std::fs::read_to_string(dir.join("agents.txt")).unwrap();
-    let rows: Vec<Vec<f32>> = text
-        .lines()
-        .filter(|l| !l.starts_with('#'))
-        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let rows = common::numeric_rows(&text);
     let mut q = app
         .world_mut()
         .query::<(&CrowdAgent, &agewalk::ecs::Walker)>();

@@ -167,11 +167,7 @@ fn the_recording_reads_back_as_the_agents_world_joints() {
     assert_eq!(files.len(), 4, "{files:?}");
     // Who walked: one line per agent, its group, age, free speed and radius.
     let text = std::fs::read_to_string(dir.join("agents.txt")).unwrap();
-    let who: Vec<Vec<f32>> = text
-        .lines()
-        .filter(|l| !l.starts_with('#'))
-        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let who = common::numeric_rows(&text);
     assert_eq!(who.len(), out.ids.len());
     for (k, row) in who.iter().enumerate() {
         assert_eq!(row[0], out.ids[k] as f32);
@@ -185,12 +181,8 @@ fn the_recording_reads_back_as_the_agents_world_joints() {
     }
     // Trajectories: PedPy's header and one line per agent and frame, equal to the tracks.
     let text = std::fs::read_to_string(dir.join("trajectories.txt")).unwrap();
-    let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), "# framerate: 60.00");
-    let rows: Vec<Vec<f32>> = lines
-        .filter(|l| !l.starts_with('#'))
-        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
-        .collect();
+    assert_eq!(text.lines().next().unwrap(), "# framerate: 60.00");
+    let rows = common::numeric_rows(&text);
     assert_eq!(rows.len(), out.ids.len() * out.frames());
     for row in &rows {
         let k = out.ids.iter().position(|&i| i as f32 == row[0]).unwrap();

@@ -5,7 +5,8 @@
 //!   are the ground coordinates (Bevy's X and Z) of the point under the pelvis, z its height
 //!   (the ground's, 0 on flat ground).
 //! - `agents.txt`: one line `id group age free_speed radius` per agent (years, m/s, m): who
-//!   walked each track, so its speed can be set against the age norms without our code.
+//!   walked each track, so its speed can be set against the age norms without our code (the
+//!   age is `NaN` for an agent of the demo that walks by parameters, not by age).
 //! - `agent_ID.bvh` per kept agent: its walk in world space in the clip's skeleton at the
 //!   agent's size (metres): the root's translation and every joint's local rotation from its
 //!   world joints, so a BVH tool replays exactly what the ECS drew.

@@ -69,3 +69,12 @@ impl Rng {
 }
 
 pub mod variants;
+
+/// The rows of a whitespace-separated table of numbers (`trajectories.txt`, `agents.txt`),
+/// `#` comment lines left out.
+pub fn numeric_rows(text: &str) -> Vec<Vec<f32>> {
+    text.lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect()
+}

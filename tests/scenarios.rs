@@ -149,6 +149,11 @@ fn counterflow_both_groups_get_through_the_corridor_in_lanes() {
 fn rimea7_each_age_walks_at_its_free_speed_in_the_norms_ratios() {
     let (_, report) = walk(ScenarioKind::Rimea7, ScenarioOptions::default(), 0);
     assert!(report.passed(), "{report}");
+    // Walking free (lanes 1 m apart), every agent's speed is its own free speed well inside the
+    // criterion's 5 %: 0.3-0.4 % on seeds 1-7 (at 0.6 m apart, where neighbours slowed each
+    // other, up to 5.4 %).
+    let worst = figure(&report, "worst speed error vs free speed");
+    assert!(worst < 1.5, "worst speed error {worst} %");
 }
 
 #[test]

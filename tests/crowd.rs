@@ -3,16 +3,9 @@
 
 mod common;
 
-use std::sync::OnceLock;
-
 use agewalk::crowd::{AgeMix, CrowdAgent, CrowdConfig, CrowdPlugin};
-use agewalk::ecs::BaseClip;
 use bevy::prelude::*;
-
-fn shipped() -> &'static BaseClip {
-    static CLIP: OnceLock<BaseClip> = OnceLock::new();
-    CLIP.get_or_init(|| BaseClip::from_file(agewalk::asset_path(agewalk::SHIPPED_CLIP)).unwrap())
-}
+use common::shipped;
 
 fn app(config: CrowdConfig) -> App {
     let mut app = agewalk::ecs::headless_app(shipped().clone(), 1.0 / 60.0);

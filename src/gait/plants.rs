@@ -233,9 +233,8 @@ impl PlantCheck {
     fn close(&mut self, i: usize) {
         let t = &mut self.tracks[i];
         if t.seen_s < self.params.settle_s && !t.run.is_empty() {
-            let run = t.run.clone();
-            t.run.clear();
-            t.pending.push((run, t.run_start, t.run_in_warmup));
+            t.pending
+                .push((std::mem::take(&mut t.run), t.run_start, t.run_in_warmup));
             return;
         }
         let mut run = std::mem::take(&mut t.run);

@@ -26,17 +26,7 @@ use crate::motion::roles::Side;
 /// difference itself. Non-finite in, non-finite out.
 pub(crate) fn wrap_angle(a: f32) -> f32 {
     use std::f32::consts::{PI, TAU};
-    let s = a + PI;
-    let r = if (0.0..TAU).contains(&s) {
-        s
-    } else if s > -TAU && s < 0.0 {
-        s + TAU
-    } else if (TAU..2.0 * TAU).contains(&s) {
-        s - TAU
-    } else {
-        s.rem_euclid(TAU)
-    };
-    r - PI
+    crate::motion::cycle::rem_period(a + PI, TAU) - PI
 }
 
 /// In double support the other foot takes the body over when its support point moves slower

@@ -695,24 +695,33 @@ pub fn wrap_phase(phase: f32) -> f32 {
     if (0.0..1.0).contains(&phase) {
         phase
     } else if phase.is_finite() {
-        let w = phase.rem_euclid(1.0);
+        let w = rem_unit(phase);
         if w < 1.0 { w } else { 0.0 }
     } else {
         0.0
     }
 }
 
-/// `d.rem_euclid(1.0)`, bit for bit, without a floating-point remainder for `d` in [−1, 1)
-/// (a difference of two phases): `fmod` returns such a `d` itself.
+/// `x.rem_euclid(period)`, bit for bit, without a floating-point remainder for `x` within one
+/// period of [0, period) (a difference of two phases, a sum of two wrapped angles): there
+/// `fmod` is exact, so the remainder is `x` itself, `x + period` or `x − period`.
+#[inline]
+pub(crate) fn rem_period(x: f32, period: f32) -> f32 {
+    if (0.0..period).contains(&x) {
+        x
+    } else if x > -period && x < 0.0 {
+        x + period
+    } else if (period..2.0 * period).contains(&x) {
+        x - period
+    } else {
+        x.rem_euclid(period)
+    }
+}
+
+/// `d.rem_euclid(1.0)` (see [`rem_period`]).
 #[inline]
 fn rem_unit(d: f32) -> f32 {
-    if (0.0..1.0).contains(&d) {
-        d
-    } else if d > -1.0 && d < 0.0 {
-        d + 1.0
-    } else {
-        d.rem_euclid(1.0)
-    }
+    rem_period(d, 1.0)
 }
 
 fn side_index(side: Side) -> usize {

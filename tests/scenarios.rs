@@ -48,12 +48,12 @@ fn rimea1_one_agent_walks_the_corridor_in_the_time_its_free_speed_says() {
 
 #[test]
 fn ring_speed_falls_with_density_and_follows_weidmann() {
-    // The fundamental diagram holds within 15 % of Weidmann at 0.5 and 1 persons/m² (feet
-    // planted); at 2 /m² it held on two seeds of three in 50 s runs (the third 16 % under):
-    // the crowd walks stop and go and the ratio moves by tens of per cent between seeds, so it
-    // is checked only to fall; at 3 /m² and above the crowd jams: docs/CROWD.md.
+    // The fundamental diagram holds within 15 % of Weidmann from 0.5 to 3 persons/m², feet
+    // planted and no wall crossed (seeds 1-3 at 2 and 3 /m²: within 3 % and 6 % in these
+    // 40 s runs); above 3 /m² the crowd jams: docs/CROWD.md. (Until 2026-12-22, 3 /m² was
+    // 24-44 % under the curve: agents stopped below 0.2 m/s and started again only above 0.3.)
     let mut ratios = Vec::new();
-    for density in [0.5, 1.0, 2.0] {
+    for density in [0.5, 1.0, 2.0, 3.0] {
         let (_, report) = walk(
             ScenarioKind::Ring,
             ScenarioOptions {
@@ -63,9 +63,7 @@ fn ring_speed_falls_with_density_and_follows_weidmann() {
             },
             0,
         );
-        if density <= 1.0 {
-            assert!(report.passed(), "density {density}:\n{report}");
-        }
+        assert!(report.passed(), "density {density}:\n{report}");
         ratios.push(figure(&report, "speed ratio"));
     }
     assert!(ratios.windows(2).all(|w| w[1] < w[0]), "{ratios:?}");

@@ -127,7 +127,11 @@ fn a_walker_stops_on_both_feet_and_starts_again_with_its_feet_planted() {
     let mut states = Vec::new();
     let mut stood_still = 0usize;
     let mut last_ground: Option<Vec3> = None;
+    let mut restart = Steps::default();
     let report = common::run_watching_feet(&mut app, 900, |app, f| {
+        if f >= 440 {
+            restart.observe(f as f32 * DT, heels(app, e));
+        }
         // Slowed to a stop for 4 s, then free again.
         let factor = if (200..440).contains(&f) { 0.0 } else { 1.0 };
         app.world_mut()
@@ -175,6 +179,24 @@ fn a_walker_stops_on_both_feet_and_starts_again_with_its_feet_planted() {
     let jump = max_second_difference(&trail);
     println!("pelvis second difference {:.2} mm", jump * 1e3);
     assert!(jump <= JUMP_BOUND_M, "{:.2} mm", jump * 1e3);
+    // The start's first step is a short one (the heels' touch-downs, each step from the other
+    // foot's last; the first two are the feet standing side by side).
+    let mut at = [None::<f32>; 2];
+    let mut lengths = Vec::new();
+    for &(_, foot, p) in &restart.touchdowns {
+        if let Some(other) = at[1 - foot] {
+            lengths.push(p.z - other);
+        }
+        at[foot] = Some(p.z);
+    }
+    println!("steps from the stand: {lengths:.3?}");
+    assert!(lengths.len() >= 6, "{lengths:?}");
+    let steady = lengths[lengths.len() - 3..].iter().sum::<f32>() / 3.0;
+    assert!(
+        lengths[1] > 0.2 * steady && lengths[1] < 0.8 * steady,
+        "first step {:.3} m, steady {steady:.3} m",
+        lengths[1]
+    );
 }
 
 /// Stops from full speed (a young walker, the longest steps), at twelve moments of the step:
@@ -249,6 +271,103 @@ fn a_stop_from_full_speed_keeps_both_feet_planted_and_in_reach() {
     );
 }
 
+/// A stop asked for late in a swing lets that step land where it was going and closes the
+/// feet with the next step, as people stop: measured from the output joints, the swinging heel
+/// of every such stop (of twelve, from full speed, at different moments of the step) only
+/// moves forwards until it lands, and lands ahead of where it was when the stop began. (Before,
+/// the stop shrank the step that was landing: the foot was drawn back up to 75 mm over its
+/// last frames, and the pelvis jolted 3.4 mm a frame per frame as it came down.)
+#[test]
+fn a_stop_asked_late_in_a_swing_lets_that_step_land_and_closes_with_the_next() {
+    use agewalk::motion::Side;
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let agents: Vec<(Entity, usize)> = (0..12)
+        .map(|k| {
+            let e = app
+                .world_mut()
+                .spawn((
+                    AgeWalk::from_age(25.0),
+                    Transform::from_xyz(3.0 * k as f32, 0.0, 0.0),
+                ))
+                .id();
+            (e, 150 + 3 * k)
+        })
+        .collect();
+    // Per agent: the swinging foot when its stop began late in a swing, its heel's furthest
+    // forward position so far, how far it came back from that, and its first position.
+    let mut late: Vec<Option<(usize, f32, f32, f32)>> = vec![None; agents.len()];
+    let mut seen_stopping = vec![false; agents.len()];
+    let mut landed = vec![false; agents.len()];
+    let mut last: Vec<Option<[Vec3; 2]>> = vec![None; agents.len()];
+    let mut trail: Vec<Vec<Vec3>> = vec![Vec::new(); agents.len()];
+    let pelvis = shipped().cycle().joints().pelvis;
+    common::run_watching_feet(&mut app, 400, |app, f| {
+        for (k, &(e, stop)) in agents.iter().enumerate() {
+            app.world_mut()
+                .get_mut::<WalkSteering>(e)
+                .unwrap()
+                .speed_factor = if f >= stop { 0.0 } else { 1.0 };
+            let w = app.world().get::<Walker>(e).unwrap();
+            let h = heels(app, e);
+            if !seen_stopping[k] && w.gait_state() == GaitState::Stopping {
+                seen_stopping[k] = true;
+                let cycle = shipped().cycle();
+                for (i, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+                    if cycle
+                        .swing_progress(side, w.cycle_phase())
+                        .is_some_and(|p| p > 0.55)
+                    {
+                        late[k] = Some((i, h[i].z, 0.0, h[i].z));
+                    }
+                }
+            }
+            if let (Some((i, furthest, back, _)), Some(q)) = (late[k].as_mut(), last[k])
+                && !landed[k]
+            {
+                let p = h[*i];
+                *furthest = furthest.max(p.z);
+                *back = back.max(*furthest - p.z);
+                // Landed: the heel stands still.
+                landed[k] = Vec2::new(p.x - q[*i].x, p.z - q[*i].z).length() < 1e-4;
+            }
+            last[k] = Some(h);
+            if seen_stopping[k] {
+                trail[k].push(app.world().get::<WalkerPose>(e).unwrap().world.positions[pelvis]);
+            }
+        }
+    });
+    let checked: Vec<(usize, f32, f32)> = late
+        .iter()
+        .enumerate()
+        .filter_map(|(k, l)| l.map(|(_, furthest, back, from)| (k, back, furthest - from)))
+        .collect();
+    println!("late stops (agent, drawn back m, forward m): {checked:?}");
+    assert!(
+        checked.len() >= 3,
+        "only {} stops late in a swing",
+        checked.len()
+    );
+    for &(k, back, forward) in &checked {
+        assert!(
+            back < 0.002,
+            "agent {k}: the landing foot was drawn back {back:.4} m"
+        );
+        assert!(
+            forward > 0.01,
+            "agent {k}: the step landed only {forward:.4} m on"
+        );
+    }
+    let jump = trail
+        .iter()
+        .map(|t| max_second_difference(t))
+        .fold(0.0f32, f32::max);
+    println!(
+        "pelvis second difference from the stop on {:.2} mm",
+        jump * 1e3
+    );
+    assert!(jump <= JUMP_BOUND_M, "{:.2} mm", jump * 1e3);
+}
+
 /// The facing (radians about +Y, 0 along +Z) of a walker's feet in its output joints: the mean
 /// direction from each heel point to its ball (the feet's toe-out cancels).
 fn feet_facing(app: &App, e: Entity) -> f32 {
@@ -305,8 +424,8 @@ fn stand_then(
 /// measured from its output joints, its feet end up facing the new way, its ground point stays
 /// within a step of where it stood, both feet step, and its planted feet hold (the independent
 /// check; before the lock carried a foot's pitch onto the floor across its heel-to-ball switch,
-/// 0.8 mm a frame at each step of a turn on the spot). Without the step turn it stands on,
-/// facing the old way.
+/// 0.8 mm a frame at each step of a turn on the spot), and its body moves smoothly, in height
+/// too. Without the step turn it stands on, facing the old way.
 #[test]
 fn a_standing_walker_turns_on_the_spot_by_stepping() {
     let want = 2.5f32;
@@ -357,9 +476,6 @@ fn a_standing_walker_turns_on_the_spot_by_stepping() {
         report.worst_slide_m * 1e3
     );
     let jump = max_second_difference(&trail);
-    // The turn about the planted foot is smooth over the ground; the body's height is not
-    // yet (steps on the spot land the foot pointing down: see docs/CROWD.md), so the bound
-    // holds the horizontal path and the vertical is reported.
     let flat: Vec<Vec3> = trail.iter().map(|p| Vec3::new(p.x, 0.0, p.z)).collect();
     let across = max_second_difference(&flat);
     println!(
@@ -367,10 +483,14 @@ fn a_standing_walker_turns_on_the_spot_by_stepping() {
         across * 1e3,
         jump * 1e3
     );
+    // Over the ground and in height: each step on the spot lands a leg at rest, its foot
+    // pointing down, and the body comes down for it over the end of the swing (7.4 mm a frame
+    // per frame in the touch-down frame before, 3.9 mm with the lowering eased but not begun
+    // before touch-down).
     assert!(
-        across <= JUMP_BOUND_M,
-        "pelvis second difference over the ground {:.2} mm",
-        across * 1e3
+        jump <= JUMP_BOUND_M,
+        "pelvis second difference {:.2} mm",
+        jump * 1e3
     );
 }
 

@@ -129,11 +129,11 @@ pub const SPEED_FACTOR_RANGE: (f32, f32) = (0.0, 1.5);
 /// Below this wanted speed (m/s) a walker stops and stands on both feet: no gait holds a walk
 /// much slower (healthy walking has been recorded down to 0.14–0.28 m/s; most norms start at
 /// 0.6 m/s).
-pub const STOP_SPEED_MPS: f32 = 0.2;
+pub const STOP_SPEED_MPS: f32 = 0.15;
 
 /// A standing walker starts again above this wanted speed (m/s), a little above
 /// [`STOP_SPEED_MPS`] so that it does not start and stop by turns.
-pub const START_SPEED_MPS: f32 = 0.3;
+pub const START_SPEED_MPS: f32 = 0.25;
 
 /// A walker that is not walking (stopping or standing) and must face more than this far
 /// (radians, about 17°) from where it faces turns on the spot: [`GaitState::Turning`]. (0.5
@@ -354,6 +354,16 @@ pub struct Walker {
     /// How far the legs are in the standing pose (0 walking, 1 standing): the stride shrinks to
     /// nothing over the last steps, so the feet come to stand side by side.
     pub(crate) stand_blend: f32,
+    /// Stopping, whether the closing step has begun: a stop asked for late in a swing lets
+    /// that swing land at its stride (the stance foot is behind the body then, and shrinking
+    /// the legs to stand upright over it would pull the body back), and the stride shrinks
+    /// over the next step, the trailing foot coming up beside the leading one.
+    pub(crate) closing_step: bool,
+    /// Starting, whether the first step (a short one) has landed.
+    pub(crate) first_step_landed: bool,
+    /// Per foot (left, right), planted on its heel: the base cycle's heel height then (model
+    /// space), at which a stop's closing step keeps holding it (see `hold_heels_at_rest`).
+    pub(crate) heel_held: [Option<f32>; 2],
     /// How flat the planted feet are pitched (0 as the walk has them, 1 flat on the floor): it
     /// changes only while the cadence is at rest, so no foot lifts off half flattened.
     pub(crate) flat_feet: f32,
@@ -407,6 +417,9 @@ impl Default for Walker {
             last_both: true,
             turn_sign: 0.0,
             stand_blend: 0.0,
+            closing_step: false,
+            first_step_landed: false,
+            heel_held: [None; 2],
             flat_feet: 0.0,
             free_speed: 0.0,
             leg_scale: 1.0,

@@ -21,6 +21,7 @@ use crate::age::stature::{SCALE_RANGE, froude_tempo, stature_m};
 use crate::age::{AgeParams, JointSet, LANES, LaneScratch, ModelScratch, PostureType};
 use crate::locomotion::{FootLock, LockInput};
 use crate::motion::ModelPose;
+use crate::motion::contact::Support;
 use crate::motion::cycle::GaitCycle;
 use crate::motion::roles::Side;
 
@@ -304,9 +305,17 @@ pub fn advance_phase(
         let base_tempo = steer.effective_tempo_scale() * froude_tempo(w.scale);
         w.free_speed = base.age_model.speed_of(&w.current, cycle.speed()) * base_tempo * w.scale;
         w.gait_factor = follow_speed(&mut w, steer, dt, cycle);
-        // Stepping on the spot has its own cadence (its stride is none).
+        // Stepping on the spot has its own cadence (its stride is none). The closing step of
+        // a stop is a brisk one: its cadence rises, as its stride shrinks, to at least
+        // CLOSING_STEP_CADENCE (at the walk ratio's cadence for the speed where a walk stops,
+        // about a third of the walk's, it took a second and a half).
         let cadence = match w.gait {
             GaitState::Turning => w.gait_factor.sqrt().max(TURN_ON_SPOT_CADENCE),
+            GaitState::Stopping if w.closing_step => {
+                let slow = w.gait_factor.sqrt();
+                let s = w.stand_blend;
+                slow + (slow.max(CLOSING_STEP_CADENCE) - slow) * s * s * (3.0 - 2.0 * s)
+            }
             _ => w.gait_factor.sqrt(),
         };
         let tempo = w.current.tempo * base_tempo * cadence * w.gait_ramp;
@@ -429,7 +438,11 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
         GaitState::Stopping if walk => GaitState::Starting,
         GaitState::Stopping if w.gait_ramp <= 0.0 && settled => GaitState::Standing,
         GaitState::Standing if walk => GaitState::Starting,
-        GaitState::Starting if w.gait_ramp >= 1.0 && w.stand_blend <= 0.0 => GaitState::Walking,
+        GaitState::Starting
+            if w.gait_ramp >= 1.0 && w.stand_blend <= 0.0 && w.first_step_landed =>
+        {
+            GaitState::Walking
+        }
         GaitState::Starting if wanted < stop_below => GaitState::Stopping,
         GaitState::Turning if walk && off < WALK_OFF_WITHIN_RAD => GaitState::Starting,
         // Not while the feet leave their flat stance: the pitch would turn back at once.
@@ -445,7 +458,18 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
     };
     if w.gait != was {
         w.ramp_falling = false;
+        w.first_step_landed = false;
+        // A stop asked for in double support, in the first half of a swing (the stance foot
+        // still under the body) or with the stride already shrinking closes the steps at once;
+        // later in a swing, once that swing has landed.
+        w.closing_step = w.stand_blend > 0.0
+            || swinging_foot(cycle, w.cycle_phase).is_none_or(|side| {
+                cycle
+                    .swing_progress(side, w.cycle_phase)
+                    .is_none_or(|p| p <= CLOSE_STEP_BEFORE_SWING)
+            });
     }
+    w.closing_step |= both;
     match w.gait {
         GaitState::Walking => {
             w.gait_ramp = 1.0;
@@ -453,7 +477,9 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
             w.flat_feet = 0.0;
         }
         GaitState::Stopping => {
-            w.stand_blend = (w.stand_blend + dt / SHRINK_S).min(1.0);
+            if w.closing_step {
+                w.stand_blend = (w.stand_blend + dt / SHRINK_S).min(1.0);
+            }
             let legs_at_rest = w.leg_scale < 0.02;
             // The cadence comes to rest with both feet down (once begun, it goes on).
             w.ramp_falling |= w.stand_blend >= 1.0 && legs_at_rest && both;
@@ -475,6 +501,12 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
             if step_from_flat(w) {
                 w.stand_blend = (w.stand_blend - dt / SHRINK_S).max(0.0);
             }
+            // The first step is a short one (a first step to full length from feet side by
+            // side threw the body forwards, 2.9 mm a frame per frame): its stride at most
+            // FIRST_STEP_STRIDE, the rest free once it has landed. The cap changes only in
+            // double support, where the stride is not taken up (a stride still changing at
+            // touch-down would stop the body's extra speed in one frame).
+            w.first_step_landed |= landed && w.stand_blend < 1.0;
         }
         GaitState::Turning => {
             // The stride shrinks to none as in a stop (the feet coming side by side); from a
@@ -489,6 +521,16 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
         _ => (stop_below / w.free_speed.max(0.1)).min(1.0),
     })
 }
+
+/// A stop asked for later than this in a swing (its progress, 0 to 1) lets that swing land at
+/// its stride and closes the feet over the next step (see `Walker::closing_step`).
+const CLOSE_STEP_BEFORE_SWING: f32 = 0.5;
+
+/// The longest first step of a start, as a fraction of the walk's stride.
+const FIRST_STEP_STRIDE: f32 = 0.6;
+
+/// The least cadence of a stop's closing step, as a fraction of the age's walking cadence.
+const CLOSING_STEP_CADENCE: f32 = 0.6;
 
 /// Both feet down at `phase` (double support).
 fn both_down(cycle: &GaitCycle, phase: f32) -> bool {
@@ -619,6 +661,31 @@ fn follow_scale(w: &mut Walker, p: &WalkerPose, pelvis: usize) {
     w.space_offset = ground - in_lock * w.scale;
 }
 
+/// In a stop's closing step, a planted foot on its heel stays on it: the legs coming to rest
+/// take the cycle's mean angles, which point the foot down, and where the base cycle rolls the
+/// foot onto its ball the lock would let its pitch go, lifting the heel (47 mm) and with it the
+/// body, which the other leg then could not reach as it landed (the body came down 5.6 mm in
+/// one frame). The heel is held at the height it had when the base cycle lifted it.
+fn hold_heels_at_rest<'a>(
+    closing: bool,
+    heel_held: &mut [Option<f32>; 2],
+    mut input: LockInput<'a>,
+) -> LockInput<'a> {
+    for (i, side) in Side::BOTH.into_iter().enumerate() {
+        match (input.support[i], heel_held[i]) {
+            (Some(Support::Heel), _) => {
+                heel_held[i] = Some(input.base_heights.support(side, Support::Heel));
+            }
+            (Some(Support::Toe), Some(h)) if closing => {
+                input.support[i] = Some(Support::Heel);
+                input.base_heights.support[i][0] = h;
+            }
+            _ => heel_held[i] = None,
+        }
+    }
+    input
+}
+
 /// A transform written by someone else since the last frame moves the agent rigidly: the
 /// translation's change shifts it (the ground too, by the change of `y`), the rotation's turn
 /// about +Y turns it about its ground point.
@@ -668,7 +735,18 @@ fn move_feet(
         ground - cycle.ground_y(),
     )
     .with_clearance(params.foot_clearance)
-    .with_stand(w.flat_feet);
+    // Along a smoothstep: the feet's pitch, and with it the body's height, starts and ends
+    // its change at rest (a linear ramp lifted the body 21 mm at a constant 0.11 m/s from a
+    // stand, a jolt at each end).
+    .with_stand(w.flat_feet * w.flat_feet * (3.0 - 2.0 * w.flat_feet));
+    // While the closing step moves; once the cadence has stopped, the feet are pitched flat
+    // about the supports the cycle gives (flattened about a held heel, the ball moved along
+    // the floor: 0.5 mm a frame).
+    let closing = match w.gait {
+        GaitState::Stopping => w.closing_step && w.flat_feet <= 0.0,
+        _ => false,
+    };
+    let input = hold_heels_at_rest(closing, &mut w.heel_held, input);
     match mode {
         WalkMode::Locked if lock_on => {
             lock.apply(&input, model);
@@ -847,7 +925,15 @@ fn animate_group(
         // A slower wanted speed shortens the steps (the stride scales with the square root of
         // the speed factor), taken up while a foot swings; standing brings the arms to rest.
         let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
-        let stride = w.gait_factor.sqrt() * (1.0 - smooth(w.stand_blend));
+        let mut stride = w.gait_factor.sqrt() * (1.0 - smooth(w.stand_blend));
+        match w.gait {
+            GaitState::Starting if !w.first_step_landed => {
+                stride = stride.min(FIRST_STEP_STRIDE);
+            }
+            // A stop asked for late in a swing: that step lands at the stride it has.
+            GaitState::Stopping if !w.closing_step => stride = w.leg_scale,
+            _ => {}
+        }
         follow_stride(w, cycle, at, stride);
         w.prepared.set_motion_scale(w.leg_scale, stride);
     }

@@ -48,6 +48,14 @@ const YAW_RELEASE_S: f32 = 0.15;
 /// heel to ball, or lifting off.
 const PITCH_RELEASE_S: f32 = 0.15;
 
+/// How far through its swing (0 to 1) a swinging foot begins to be reached for: the body
+/// comes down for its landing from there on ([`FootLock::lowering_to_reach`]).
+const LAND_REACH_FROM: f32 = 0.6;
+
+/// Within this distance (m) of a straight leg, the body's lowering for the other planted foot
+/// to reach its hold eases in ([`FootLock::lowering_to_reach`]).
+const REACH_EASE_M: f32 = 0.01;
+
 /// A hold fading out smoothly: from `start`, leaving at `rate` (per second), to zero with zero
 /// speed after the fade's duration (a cubic Hermite curve), so neither the held point's place
 /// nor its speed jumps when the fade begins or ends.
@@ -456,27 +464,52 @@ impl FootLock {
         anchor
     }
 
-    /// How far the body must come down (m, 0 or more) for the other planted foot, the one that
-    /// is not the pivot, to reach its hold with a leg not quite straight. In double support the
+    /// How far the body must come down (m, 0 or more) for the other foot, the one that is not
+    /// the pivot, to reach its hold with a leg not quite straight. In double support the
     /// scaled leg angles do not keep the feet as far apart as the capture did; where the
     /// trailing foot is the pivot and the leading one was planted further out (a stop, a step
     /// shortened on landing), the leading leg could not reach its anchor and its heel lifted
     /// off and slid (up to 11 mm up, 0.5 mm along, in a stop from full speed). Lowering the
     /// body bends the pivot's knee instead, which its IK does.
+    ///
+    /// A swinging foot is reached for before it lands: over the last part of its swing
+    /// ([`LAND_REACH_FROM`] on) the body comes down, along a smoothstep, by what that leg would
+    /// need to put its landing point (the support it lands on) on the floor below where the
+    /// pose has it. Else the lowering came all at once in the frame after touch-down (a leg
+    /// at rest, pointing its foot down, lands short: 3.9 to 5.6 mm in one frame at the end of
+    /// a stop), a jolt in the body's height.
     fn lowering_to_reach(&self, input: &LockInput, model: &ModelPose, pivot: Side) -> f32 {
         let base = input.base;
         let mut lower = 0.0f32;
         for (i, side) in Side::BOTH.into_iter().enumerate() {
-            let Some(s) = input.support[i].filter(|_| side != pivot) else {
-                continue;
-            };
-            // A foot planted only now is where it is: nothing to reach.
-            if self.held[i].is_none() {
+            if side == pivot {
                 continue;
             }
+            let (s, weight, held) = match input.support[i] {
+                Some(s) => {
+                    let support = self.to_world(base.support_point(model, side, s));
+                    let ground = input.support_height(side, s) + input.height_bias;
+                    (s, 1.0, self.hold_of(i, s, support, ground))
+                }
+                None => {
+                    let Some(p) = base.swing_progress(side, input.phase) else {
+                        continue;
+                    };
+                    let x = ((p - LAND_REACH_FROM) / (1.0 - LAND_REACH_FROM)).clamp(0.0, 1.0);
+                    if x <= 0.0 {
+                        continue;
+                    }
+                    let s = match base.stance(side) {
+                        [stance] => base.support_at(side, stance.start),
+                        _ => None,
+                    }
+                    .unwrap_or(Support::Heel);
+                    let mut held = self.to_world(base.support_point(model, side, s));
+                    held.y = input.support_height(side, s) + input.height_bias;
+                    (s, x * x * (3.0 - 2.0 * x), held)
+                }
+            };
             let support = self.to_world(base.support_point(model, side, s));
-            let ground = input.support_height(side, s) + input.height_bias;
-            let held = self.hold_of(i, s, support, ground);
             let chain = base.leg_chain(side);
             let [hip, _, ankle] = chain.joints;
             let reach = leg_reach(model, chain);
@@ -484,10 +517,23 @@ impl FootLock {
             let target = self.to_world(model.positions[ankle]) + (held - support);
             let from = self.to_world(model.positions[hip]) - target;
             let across = from.x * from.x + from.z * from.z;
-            if from.length_squared() <= reach * reach || across >= reach * reach || from.y <= 0.0 {
+            if across >= reach * reach || from.y <= 0.0 {
                 continue;
             }
-            lower = lower.max(from.y - (reach * reach - across).sqrt());
+            // How far the hip is above where the leg would be straight (negative: slack). The
+            // body comes down smoothly as the leg nears straight, from REACH_EASE_M short of
+            // it (a quadratic blend of 0 and the excess, continuous in its rate): a limit that
+            // took hold only at the straight leg stopped a rising body in one frame (4.4 mm a
+            // frame per frame as a foot left its flat stance for its ball at a start).
+            let excess = from.y - (reach * reach - across).sqrt();
+            let eased = if excess >= REACH_EASE_M {
+                excess
+            } else if excess > -REACH_EASE_M {
+                (excess + REACH_EASE_M).powi(2) / (4.0 * REACH_EASE_M)
+            } else {
+                continue;
+            };
+            lower = lower.max(weight * eased);
         }
         if lower.is_finite() { lower } else { 0.0 }
     }

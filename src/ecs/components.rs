@@ -172,14 +172,14 @@ pub enum GaitState {
     /// Walking.
     #[default]
     Walking,
-    /// Slowed below [`STOP_SPEED_MPS`]: the steps shrink to nothing over about one step, the
-    /// feet coming to stand side by side, and the walker comes to rest at the next moment both
-    /// feet are down.
+    /// Slowed below [`STOP_SPEED_MPS`]: a step more than half through its swing lands at its
+    /// stride, then the steps shrink to nothing over a brisk closing step, the feet coming to
+    /// stand side by side, and the walker comes to rest at the next moment both feet are down.
     Stopping,
     /// Standing on both feet, planted, legs in the clip's neutral pose; the arms at rest.
     Standing,
-    /// Starting again from standing: the steps growing and the cadence rising over the first
-    /// steps.
+    /// Starting again from standing: the steps growing (the first a short one) and the cadence
+    /// rising over the first steps.
     Starting,
     /// Stepping on the spot to turn (a step turn): no stride, the feet lifted in turn at
     /// [`TURN_ON_SPOT_CADENCE`], the body turning about the planted foot while the other

@@ -279,6 +279,19 @@ fn a_stop_from_full_speed_keeps_both_feet_planted_and_in_reach() {
 /// last frames, and the pelvis jolted 3.4 mm a frame per frame as it came down.)
 #[test]
 fn a_stop_asked_late_in_a_swing_lets_that_step_land_and_closes_with_the_next() {
+    late_stops(false);
+}
+
+/// The same stops called off as soon as they begin: the walker starts again (its first step
+/// short) while that step is still landing, and lands it as it was going (a start's short first
+/// step was taken up by the swing under way).
+#[test]
+fn a_stop_called_off_late_in_a_swing_lands_that_step_as_it_was_going() {
+    late_stops(true);
+}
+
+/// Twelve stops from full speed; `call_off`: the wish comes back once each walker is stopping.
+fn late_stops(call_off: bool) {
     use agewalk::motion::Side;
     let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
     let agents: Vec<(Entity, usize)> = (0..12)
@@ -306,7 +319,11 @@ fn a_stop_asked_late_in_a_swing_lets_that_step_land_and_closes_with_the_next() {
             app.world_mut()
                 .get_mut::<WalkSteering>(e)
                 .unwrap()
-                .speed_factor = if f >= stop { 0.0 } else { 1.0 };
+                .speed_factor = if f >= stop && !(call_off && seen_stopping[k]) {
+                0.0
+            } else {
+                1.0
+            };
             let w = app.world().get::<Walker>(e).unwrap();
             let h = heels(app, e);
             if !seen_stopping[k] && w.gait_state() == GaitState::Stopping {

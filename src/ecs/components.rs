@@ -354,11 +354,13 @@ pub struct Walker {
     /// How far the legs are in the standing pose (0 walking, 1 standing): the stride shrinks to
     /// nothing over the last steps, so the feet come to stand side by side.
     pub(crate) stand_blend: f32,
-    /// Stopping, whether the closing step has begun: a stop asked for late in a swing lets
-    /// that swing land at its stride (the stance foot is behind the body then, and shrinking
-    /// the legs to stand upright over it would pull the body back), and the stride shrinks
-    /// over the next step, the trailing foot coming up beside the leading one.
-    pub(crate) closing_step: bool,
+    /// Whether the swing under way when the gait state last changed has landed (true at once
+    /// where none was, or it had not yet passed `CLOSE_STEP_BEFORE_SWING`): until then that
+    /// swing lands at the stride it has. A stop asked for late in a swing so lets that step
+    /// land (the stance foot is behind the body then, and shrinking the legs to stand upright
+    /// over it would pull the body back) and closes the feet over the next; a stop called off
+    /// then lands it as it was going.
+    pub(crate) swing_landed: bool,
     /// Starting, whether the first step (a short one) has landed.
     pub(crate) first_step_landed: bool,
     /// Per foot (left, right), planted on its heel: the base cycle's heel height then (model
@@ -417,7 +419,7 @@ impl Default for Walker {
             last_both: true,
             turn_sign: 0.0,
             stand_blend: 0.0,
-            closing_step: false,
+            swing_landed: false,
             first_step_landed: false,
             heel_held: [None; 2],
             flat_feet: 0.0,

@@ -311,7 +311,7 @@ pub fn advance_phase(
         // about a third of the walk's, it took a second and a half).
         let cadence = match w.gait {
             GaitState::Turning => w.gait_factor.sqrt().max(TURN_ON_SPOT_CADENCE),
-            GaitState::Stopping if w.closing_step => {
+            GaitState::Stopping if w.swing_landed => {
                 let slow = w.gait_factor.sqrt();
                 let s = w.stand_blend;
                 slow + (slow.max(CLOSING_STEP_CADENCE) - slow) * s * s * (3.0 - 2.0 * s)
@@ -459,17 +459,17 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
     if w.gait != was {
         w.ramp_falling = false;
         w.first_step_landed = false;
-        // A stop asked for in double support, in the first half of a swing (the stance foot
-        // still under the body) or with the stride already shrinking closes the steps at once;
-        // later in a swing, once that swing has landed.
-        w.closing_step = w.stand_blend > 0.0
+        // A stop asked for (or called off) in double support, in the first half of a swing (the
+        // stance foot still under the body) or with the stride already shrinking changes the
+        // steps at once; later in a swing, once that swing has landed.
+        w.swing_landed = w.stand_blend > 0.0
             || swinging_foot(cycle, w.cycle_phase).is_none_or(|side| {
                 cycle
                     .swing_progress(side, w.cycle_phase)
                     .is_none_or(|p| p <= CLOSE_STEP_BEFORE_SWING)
             });
     }
-    w.closing_step |= both;
+    w.swing_landed |= both;
     match w.gait {
         GaitState::Walking => {
             w.gait_ramp = 1.0;
@@ -477,7 +477,7 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
             w.flat_feet = 0.0;
         }
         GaitState::Stopping => {
-            if w.closing_step {
+            if w.swing_landed {
                 w.stand_blend = (w.stand_blend + dt / SHRINK_S).min(1.0);
             }
             let legs_at_rest = w.leg_scale < 0.02;
@@ -523,7 +523,7 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
 }
 
 /// A stop asked for later than this in a swing (its progress, 0 to 1) lets that swing land at
-/// its stride and closes the feet over the next step (see `Walker::closing_step`).
+/// its stride (see `Walker::swing_landed`): a stop closes the feet over the next step.
 const CLOSE_STEP_BEFORE_SWING: f32 = 0.5;
 
 /// The longest first step of a start, as a fraction of the walk's stride.
@@ -743,7 +743,7 @@ fn move_feet(
     // about the supports the cycle gives (flattened about a held heel, the ball moved along
     // the floor: 0.5 mm a frame).
     let closing = match w.gait {
-        GaitState::Stopping => w.closing_step && w.flat_feet <= 0.0,
+        GaitState::Stopping => w.swing_landed && w.flat_feet <= 0.0,
         _ => false,
     };
     let input = hold_heels_at_rest(closing, &mut w.heel_held, input);
@@ -927,11 +927,12 @@ fn animate_group(
         let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
         let mut stride = w.gait_factor.sqrt() * (1.0 - smooth(w.stand_blend));
         match w.gait {
+            // A stop asked for or called off late in a swing: that step lands at the stride it
+            // has.
+            GaitState::Stopping | GaitState::Starting if !w.swing_landed => stride = w.leg_scale,
             GaitState::Starting if !w.first_step_landed => {
                 stride = stride.min(FIRST_STEP_STRIDE);
             }
-            // A stop asked for late in a swing: that step lands at the stride it has.
-            GaitState::Stopping if !w.closing_step => stride = w.leg_scale,
             _ => {}
         }
         follow_stride(w, cycle, at, stride);

@@ -49,8 +49,9 @@ fn rimea1_one_agent_walks_the_corridor_in_the_time_its_free_speed_says() {
 #[test]
 fn ring_speed_falls_with_density_and_follows_weidmann() {
     // The fundamental diagram holds within 15 % of Weidmann from 0.5 to 3 persons/m², feet
-    // planted and no wall crossed (seeds 1-3 at 2 and 3 /m²: within 3 % and 6 % in these
-    // 40 s runs); above 3 /m² the crowd jams: docs/CROWD.md. (Until 2026-12-22, 3 /m² was
+    // planted and no wall crossed (seeds 1-3 in these 40 s runs: 2 /m² within 4 %, 3 /m²
+    // 0.265 / 0.224 / 0.236 against 0.247, within 10 %); above 3 /m² the crowd walks slower
+    // than the curve: docs/CROWD.md. (Until 2026-12-22, 3 /m² was
     // 24-44 % under the curve: agents stopped below 0.2 m/s and started again only above 0.3.)
     let mut ratios = Vec::new();
     for density in [0.5, 1.0, 2.0, 3.0] {

@@ -92,9 +92,12 @@ fn the_jammed_ring_drags_no_landing_foot_in_its_first_seconds() {
 
 #[test]
 fn rimea6_nobody_crosses_a_wall_round_the_corner() {
-    // The whole criterion (everybody round, feet) does not hold yet, see docs/CROWD.md; the
-    // walls do, from the raw tracks: no step of a centre crosses one.
-    let (out, _) = walk(ScenarioKind::Rimea6, ScenarioOptions::default(), 0);
+    // The whole criterion (everybody round, nobody through a wall, feet planted), and the
+    // walls again from the raw tracks: no step of a centre crosses one. (The report counted
+    // an agent crowded to x < 10 beyond the leg's end as not round: 19 of 20 until
+    // 2026-12-22; every agent was past y = 10.)
+    let (out, report) = walk(ScenarioKind::Rimea6, ScenarioOptions::default(), 0);
+    assert!(report.passed(), "{report}");
     let walls = run::wall_contacts(&out);
     assert_eq!(walls.crossings, 0);
     assert!(walls.closest_m > 0.05, "{walls:?}");
@@ -105,7 +108,7 @@ fn rimea6_nobody_crosses_a_wall_round_the_corner() {
         .iter()
         .filter(|t| t.last().unwrap().y > 10.0)
         .count();
-    assert!(round >= 15, "{round} of 20 round the corner");
+    assert_eq!(round, 20, "{round} of 20 round the corner");
 }
 
 /// Two groups of 20 through a 2 m corridor from opposite ends: everybody through, nobody

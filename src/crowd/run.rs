@@ -394,10 +394,14 @@ pub fn evaluate(scene: &Scene, out: &Outcome) -> Report {
             }
         }
         ScenarioKind::Rimea6 => {
+            // Past y = 10 is round the corner (the walls allow no other way there). Not also
+            // x > 10: beyond the leg's open end (y 12) agents crowd round the goal point, and
+            // one pushed to x 9.4 there was counted as not round (rimea6 showed 19 of 20 on
+            // seeds 1-3 for it, until 2026-12-22).
             let round = out
                 .tracks
                 .iter()
-                .filter(|t| t.last().is_some_and(|p| p.y > 10.0 && p.x > 10.0))
+                .filter(|t| t.last().is_some_and(|p| p.y > 10.0))
                 .count();
             r.figure("round the corner", round);
             r.check(

@@ -199,6 +199,25 @@ fn a_walker_stops_on_both_feet_and_starts_again_with_its_feet_planted() {
     );
 }
 
+/// Twelve walkers of 25, 3 m apart, each with the frame its stop is asked for: 150, then
+/// `every` frames later for each next one (different moments of the step).
+fn young_walkers_stopping(every: usize) -> (App, Vec<(Entity, usize)>) {
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let agents = (0..12)
+        .map(|k| {
+            let e = app
+                .world_mut()
+                .spawn((
+                    AgeWalk::from_age(25.0),
+                    Transform::from_xyz(3.0 * k as f32, 0.0, 0.0),
+                ))
+                .id();
+            (e, 150 + every * k)
+        })
+        .collect();
+    (app, agents)
+}
+
 /// Stops from full speed (a young walker, the longest steps), at twelve moments of the step:
 /// the feet stay planted while the body comes to rest over both. Measured from the output
 /// joints: no foot that stands still (its heel and ball move under 1 mm a frame) hangs from a
@@ -210,19 +229,7 @@ fn a_walker_stops_on_both_feet_and_starts_again_with_its_feet_planted() {
 #[test]
 fn a_stop_from_full_speed_keeps_both_feet_planted_and_in_reach() {
     use agewalk::motion::Side;
-    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
-    let agents: Vec<(Entity, usize)> = (0..12)
-        .map(|k| {
-            let e = app
-                .world_mut()
-                .spawn((
-                    AgeWalk::from_age(25.0),
-                    Transform::from_xyz(3.0 * k as f32, 0.0, 0.0),
-                ))
-                .id();
-            (e, 150 + 5 * k)
-        })
-        .collect();
+    let (mut app, agents) = young_walkers_stopping(5);
     let mut stood = vec![false; agents.len()];
     let mut last: Vec<Option<[Vec3; 4]>> = vec![None; agents.len()];
     let (mut hanging, mut still_frames) = (Vec::new(), 0usize);
@@ -293,19 +300,7 @@ fn a_stop_called_off_late_in_a_swing_lands_that_step_as_it_was_going() {
 /// Twelve stops from full speed; `call_off`: the wish comes back once each walker is stopping.
 fn late_stops(call_off: bool) {
     use agewalk::motion::Side;
-    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
-    let agents: Vec<(Entity, usize)> = (0..12)
-        .map(|k| {
-            let e = app
-                .world_mut()
-                .spawn((
-                    AgeWalk::from_age(25.0),
-                    Transform::from_xyz(3.0 * k as f32, 0.0, 0.0),
-                ))
-                .id();
-            (e, 150 + 3 * k)
-        })
-        .collect();
+    let (mut app, agents) = young_walkers_stopping(3);
     // Per agent: the swinging foot when its stop began late in a swing, its heel's furthest
     // forward position so far, how far it came back from that, and its first position.
     let mut late: Vec<Option<(usize, f32, f32, f32)>> = vec![None; agents.len()];

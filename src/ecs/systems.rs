@@ -738,14 +738,11 @@ fn move_feet(
     // Along a smoothstep: the feet's pitch, and with it the body's height, starts and ends
     // its change at rest (a linear ramp lifted the body 21 mm at a constant 0.11 m/s from a
     // stand, a jolt at each end).
-    .with_stand(w.flat_feet * w.flat_feet * (3.0 - 2.0 * w.flat_feet));
+    .with_stand(smoothstep(w.flat_feet));
     // While the closing step moves; once the cadence has stopped, the feet are pitched flat
     // about the supports the cycle gives (flattened about a held heel, the ball moved along
     // the floor: 0.5 mm a frame).
-    let closing = match w.gait {
-        GaitState::Stopping => w.swing_landed && w.flat_feet <= 0.0,
-        _ => false,
-    };
+    let closing = w.gait == GaitState::Stopping && w.swing_landed && w.flat_feet <= 0.0;
     let input = hold_heels_at_rest(closing, &mut w.heel_held, input);
     match mode {
         WalkMode::Locked if lock_on => {
@@ -924,8 +921,7 @@ fn animate_group(
         w.cycle_phase = at;
         // A slower wanted speed shortens the steps (the stride scales with the square root of
         // the speed factor), taken up while a foot swings; standing brings the arms to rest.
-        let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
-        let mut stride = w.gait_factor.sqrt() * (1.0 - smooth(w.stand_blend));
+        let mut stride = w.gait_factor.sqrt() * (1.0 - smoothstep(w.stand_blend));
         match w.gait {
             // A stop asked for or called off late in a swing: that step lands at the stride it
             // has.

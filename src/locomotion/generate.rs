@@ -485,12 +485,8 @@ impl FootLock {
             if side == pivot {
                 continue;
             }
-            let (s, weight, held) = match input.support[i] {
-                Some(s) => {
-                    let support = self.to_world(base.support_point(model, side, s));
-                    let ground = input.support_height(side, s) + input.height_bias;
-                    (s, 1.0, self.hold_of(i, s, support, ground))
-                }
+            let (s, weight) = match input.support[i] {
+                Some(s) => (s, 1.0),
                 None => {
                     let Some(p) = base.swing_progress(side, input.phase) else {
                         continue;
@@ -499,17 +495,22 @@ impl FootLock {
                     if x <= 0.0 {
                         continue;
                     }
+                    // The support it lands on.
                     let s = match base.stance(side) {
                         [stance] => base.support_at(side, stance.start),
                         _ => None,
                     }
                     .unwrap_or(Support::Heel);
-                    let mut held = self.to_world(base.support_point(model, side, s));
-                    held.y = input.support_height(side, s) + input.height_bias;
-                    (s, x * x * (3.0 - 2.0 * x), held)
+                    (s, x * x * (3.0 - 2.0 * x))
                 }
             };
             let support = self.to_world(base.support_point(model, side, s));
+            let ground = input.support_height(side, s) + input.height_bias;
+            // A swinging foot is held on the floor below where the pose has it.
+            let held = match input.support[i] {
+                Some(_) => self.hold_of(i, s, support, ground),
+                None => Vec3::new(support.x, ground, support.z),
+            };
             let chain = base.leg_chain(side);
             let [hip, _, ankle] = chain.joints;
             let reach = leg_reach(model, chain);

@@ -279,6 +279,29 @@ fn fill(
 /// The smallest centre distance at the start (m): bodies of radius 0.17 with a hand's gap.
 const START_GAP_M: f32 = 0.40;
 
+/// The smallest distance between two agents' final goals (m): people who have walked out into
+/// a room stand apart, a body and an arm's length (goals closer than two bodies kept the
+/// arrived agents pressed into each other for the rest of the run: in the counterflow, 20
+/// goals on a 5 m line made most of its overlapping agent-frames).
+const GOAL_GAP_M: f32 = 0.8;
+
+/// `n` final goals in the box `lo`–`hi`, at least [`GOAL_GAP_M`] apart (or as far apart as
+/// they fit), in random order, from their own random stream (so the agents' starts are the
+/// same whatever the goals).
+fn goals_in(lo: Vec2, hi: Vec2, n: usize, seed: u64) -> Vec<Vec2> {
+    let mut rng = Rng(seed ^ 0x5bd1_e995_6c07_2f11);
+    let mut gap = GOAL_GAP_M;
+    loop {
+        if let Some(pts) = fill(lo, hi, |_| true, n, gap, &mut rng) {
+            return pts;
+        }
+        gap *= 0.8;
+        if gap < 1e-3 {
+            return vec![(lo + hi) * 0.5; n];
+        }
+    }
+}
+
 fn check(
     what: &'static str,
     range: &'static str,
@@ -527,12 +550,18 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                 };
                 let pts = fill(lo, hi, |_| true, per, START_GAP_M, &mut rng)
                     .ok_or_else(|| too_many(per * 2, 200))?;
-                for p in pts {
+                // Spread over the far room (x 11.5–15.5 or −5.5 to −1.5, |y| < 3.5).
+                let far = if group == 0 { 13.5 } else { -3.5 };
+                let goals = goals_in(
+                    Vec2::new(far - 2.0, -3.5),
+                    Vec2::new(far + 2.0, 3.5),
+                    pts.len(),
+                    options.seed.wrapping_add(u64::from(group)),
+                );
+                for (p, goal) in pts.into_iter().zip(goals) {
                     let (entry, exit) = if group == 0 { (0.0, 10.0) } else { (10.0, 0.0) };
-                    let goal = Vec2::new(
-                        if group == 0 { 14.5 } else { -4.5 },
-                        (rng.next() - 0.5) * 5.0,
-                    );
+                    // (The draw the goal's height once took, kept so the phases stay.)
+                    rng.next();
                     scene.spawns.push(Spawn {
                         position: p,
                         heading: heading_of(Vec2::new(dir, 0.0)),
@@ -582,6 +611,10 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                 &mut rng,
             )
             .ok_or_else(|| too_many(n, 200))?;
+            // Goals drawn at random over 4 × 12 m: few meet there (of the overlapping
+            // agent-frames at seed 4, 21 samples of standing agents at x > 10). Spread
+            // `GOAL_GAP_M` apart as in the counterflow, they changed little (8.74 → 7.80 % over
+            // seeds 4–23) and let bodies press over a door post's end on 3 of 23 seeds.
             for p in pts {
                 let goal = Vec2::new(10.0 + 4.0 * rng.next(), (rng.next() - 0.5) * 12.0);
                 scene.spawns.push(Spawn {

@@ -147,7 +147,7 @@ fn counterflow_both_groups_get_through_the_corridor_in_lanes() {
     // Bodies overlap in few agent-frames: 4.9 % at seed 1 since the arrived agents' goals are
     // spread over the far rooms (`GOAL_GAP_M`); 9.6 % when they were 20 points on a 5 m line,
     // where most of the overlapping agent-frames stood pressed round them.
-    let (overlap, _) = run::overlaps(&out);
+    let overlap = run::overlaps(&out).share;
     assert!(overlap < 0.07, "{:.2} % overlapping", overlap * 100.0);
     assert!(report.passed(), "{report}");
 }

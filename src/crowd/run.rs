@@ -252,12 +252,27 @@ impl std::fmt::Display for Report {
     }
 }
 
-/// Body overlaps: agent-frames in which the agent's centre is closer to another's than the sum
-/// of their radii, as a share of all agent-frames; and the deepest overlap (m).
-pub fn overlaps(out: &Outcome) -> (f32, f32) {
+/// Body overlaps, from the tracks: in how many agent-frames the agent's centre is closer to
+/// another's than the sum of their radii, and by how much.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Overlaps {
+    /// Agent-frames overlapping any other body, as a share of all agent-frames.
+    pub share: f32,
+    /// Agent-frames overlapping another body by more than 50 mm, as a share of all.
+    pub over_50mm_share: f32,
+    /// Agent-frames overlapping another body by more than 100 mm, as a share of all.
+    pub over_100mm_share: f32,
+    /// The deepest overlap (m).
+    pub deepest_m: f32,
+}
+
+/// The [`Overlaps`] of an outcome's tracks (each agent-frame counted once, by its deepest
+/// overlap).
+pub fn overlaps(out: &Outcome) -> Overlaps {
     let mut index = Avoidance::default();
     let mut peds = Vec::with_capacity(out.ids.len());
-    let (mut hit, mut total, mut deepest) = (0usize, 0usize, 0.0f32);
+    let (mut hit, mut over_50, mut over_100, mut total, mut deepest) =
+        (0usize, 0usize, 0usize, 0usize, 0.0f32);
     for f in 0..out.frames() {
         peds.clear();
         peds.extend(out.tracks.iter().zip(&out.radii).map(|(t, &r)| Pedestrian {
@@ -270,22 +285,32 @@ pub fn overlaps(out: &Outcome) -> (f32, f32) {
         }));
         index.index(&peds, 1.0);
         for i in 0..peds.len() {
-            let mut any = false;
+            let mut depth = None::<f32>;
             index.for_each_near(peds[i].position, |j| {
                 if j != i {
                     let gap = peds[i].position.distance(peds[j].position)
                         - (peds[i].radius + peds[j].radius);
                     if gap < 0.0 {
-                        any = true;
-                        deepest = deepest.max(-gap);
+                        depth = Some(depth.unwrap_or(0.0).max(-gap));
                     }
                 }
             });
-            hit += usize::from(any);
+            if let Some(d) = depth {
+                hit += 1;
+                over_50 += usize::from(d > 0.05);
+                over_100 += usize::from(d > 0.1);
+                deepest = deepest.max(d);
+            }
             total += 1;
         }
     }
-    (hit as f32 / total.max(1) as f32, deepest)
+    let share = |n: usize| n as f32 / total.max(1) as f32;
+    Overlaps {
+        share: share(hit),
+        over_50mm_share: share(over_50),
+        over_100mm_share: share(over_100),
+        deepest_m: deepest,
+    }
 }
 
 /// How the bodies met the walls, from the tracks.
@@ -527,12 +552,23 @@ pub fn evaluate(scene: &Scene, out: &Outcome) -> Report {
         }
         ScenarioKind::Plaza => {}
     }
-    let (share, deepest) = overlaps(out);
+    let bodies = overlaps(out);
     r.figure(
         "overlapping agent-frames",
-        format!("{:.2} %", share * 100.0),
+        format!("{:.2} %", bodies.share * 100.0),
     );
-    r.figure("deepest overlap", format!("{:.0} mm", deepest * 1000.0));
+    r.figure(
+        "overlapping by over 50 mm",
+        format!("{:.2} %", bodies.over_50mm_share * 100.0),
+    );
+    r.figure(
+        "overlapping by over 100 mm",
+        format!("{:.2} %", bodies.over_100mm_share * 100.0),
+    );
+    r.figure(
+        "deepest overlap",
+        format!("{:.0} mm", bodies.deepest_m * 1000.0),
+    );
     let walls = wall_contacts(out);
     r.figure("wall crossings", walls.crossings);
     if walls.closest_m.is_finite() {
@@ -603,5 +639,40 @@ pub fn ring_speed(out: &Outcome, from_s: f32) -> RingSpeed {
     RingSpeed {
         mean_speed: (speed / count.max(1) as f64) as f32,
         sector_density: count as f32 / samples.max(1) as f32 / area,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two agents side by side, their centres `gaps` (m) apart frame by frame.
+    fn two_apart(gaps: &[f32]) -> Outcome {
+        Outcome {
+            fps: 60.0,
+            ids: vec![0, 1],
+            groups: vec![0, 0],
+            ages: vec![25.0; 2],
+            free_speeds: vec![1.3; 2],
+            tracks: vec![
+                vec![Vec3::ZERO; gaps.len()],
+                gaps.iter().map(|&g| Vec3::new(0.0, g, 0.0)).collect(),
+            ],
+            radii: vec![0.17, 0.2],
+            joints: Vec::new(),
+            feet: PlantReport::default(),
+            walls: Walls::default(),
+        }
+    }
+
+    #[test]
+    fn overlaps_count_each_agent_frame_by_its_depth() {
+        // Sum of radii 0.37: apart, touching, 30 mm, 60 mm and 150 mm in.
+        let o = overlaps(&two_apart(&[0.5, 0.37, 0.34, 0.31, 0.22]));
+        // Both agents overlap in the last three frames: 6 of 10 agent-frames.
+        assert!((o.share - 0.6).abs() < 1e-6, "{o:?}");
+        assert!((o.over_50mm_share - 0.4).abs() < 1e-6, "{o:?}");
+        assert!((o.over_100mm_share - 0.2).abs() < 1e-6, "{o:?}");
+        assert!((o.deepest_m - 0.15).abs() < 1e-5, "{o:?}");
     }
 }

@@ -109,6 +109,10 @@ fn rimea6_nobody_crosses_a_wall_round_the_corner() {
         .filter(|t| t.last().unwrap().y > 10.0)
         .count();
     assert_eq!(round, 20, "{round} of 20 round the corner");
+    // Beyond the leg's end each walks on to a goal of its own: bodies overlap in 2.2 % of
+    // agent-frames at seed 1 (8.8 % when all 20 had one goal point and stood pressed round it).
+    let overlap = run::overlaps(&out).share;
+    assert!(overlap < 0.05, "{:.2} % overlapping", overlap * 100.0);
 }
 
 /// Two groups of 20 through a 2 m corridor from opposite ends: everybody through, nobody

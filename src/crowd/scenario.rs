@@ -456,7 +456,16 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                 &mut rng,
             )
             .ok_or_else(|| too_many(n, 40))?;
-            for p in pts {
+            // Beyond the leg's open end (y 12), each agent walks on to a goal of its own,
+            // spread over 2.8 × 5.5 m in line with the leg (one point for all kept the arrived
+            // agents pressed round it: 6.6 of seed 1's 8.8 % overlapping agent-frames).
+            let goals = goals_in(
+                Vec2::new(9.6, 13.5),
+                Vec2::new(12.4, 19.0),
+                pts.len(),
+                options.seed,
+            );
+            for (p, goal) in pts.into_iter().zip(goals) {
                 scene.spawns.push(Spawn {
                     position: p,
                     heading: heading_of(Vec2::X),
@@ -475,7 +484,7 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                                 Vec2::new(10.0 + GATE_INSET_M, 11.0),
                                 Vec2::new(12.0 - GATE_INSET_M, 11.0),
                             ),
-                            Segment::point(Vec2::new(11.0, 16.0)),
+                            Segment::point(goal),
                         ],
                         0.8,
                     )),

@@ -553,18 +553,13 @@ pub fn evaluate(scene: &Scene, out: &Outcome) -> Report {
         ScenarioKind::Plaza => {}
     }
     let bodies = overlaps(out);
-    r.figure(
-        "overlapping agent-frames",
-        format!("{:.2} %", bodies.share * 100.0),
-    );
-    r.figure(
-        "overlapping by over 50 mm",
-        format!("{:.2} %", bodies.over_50mm_share * 100.0),
-    );
-    r.figure(
-        "overlapping by over 100 mm",
-        format!("{:.2} %", bodies.over_100mm_share * 100.0),
-    );
+    for (name, share) in [
+        ("overlapping agent-frames", bodies.share),
+        ("overlapping by over 50 mm", bodies.over_50mm_share),
+        ("overlapping by over 100 mm", bodies.over_100mm_share),
+    ] {
+        r.figure(name, format!("{:.2} %", share * 100.0));
+    }
     r.figure(
         "deepest overlap",
         format!("{:.0} mm", bodies.deepest_m * 1000.0),

@@ -87,6 +87,21 @@ fn steering(c: &mut Criterion) {
                 });
             },
         );
+        // The same without yielding to walkers crossing its way (the baseline of its cost).
+        let no_crossing = SpeedModel {
+            crossing_horizon_s: 0.0,
+            ..model
+        };
+        group.bench_with_input(
+            BenchmarkId::new("speed_model_no_crossing", n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    avoidance.wishes(&no_crossing, &peds, &benches, &mut wishes);
+                    wishes.len()
+                });
+            },
+        );
         let positions: Vec<Vec2> = peds.iter().map(|p| p.position).collect();
         let facings: Vec<Vec2> = peds.iter().map(|p| p.desired).collect();
         let mut rule = SeparationRule::default();

@@ -79,6 +79,15 @@ pub struct SpeedModel {
     /// their right halves of the corridor; with 0 (ties alone go right) the lanes broke up
     /// and the fronts jammed on some seeds.
     pub keep_right: f32,
+    /// How far ahead (s) an agent yields to a walker crossing its way (ours; 0 turns it off):
+    /// one whose way is 30–150° from the agent's, that gets to where the two paths meet first,
+    /// and whose body, both walking on as they do, would touch the agent's within this time,
+    /// shortens the agent's gap ahead to how far it walks before they would touch. The
+    /// model's spacing sees only those already in the corridor of its width ahead, so without
+    /// it walkers crossing in the plaza brushed through each other (seed 1: 3.34 % of
+    /// agent-frames overlapping, 1.04 % by over 100 mm; with it 1.22 and 0.19 %). Followers
+    /// and oncoming walkers are not crossing: the fundamental diagram is unchanged.
+    pub crossing_horizon_s: f32,
 }
 
 impl Default for SpeedModel {
@@ -98,6 +107,7 @@ impl Default for SpeedModel {
             cutoff: 2.0,
             oncoming_horizon_s: 4.0,
             keep_right: 30f32.to_radians(),
+            crossing_horizon_s: 2.0,
         }
     }
 }
@@ -609,6 +619,9 @@ impl Avoidance {
                 return;
             }
             let l = me.radius + agents[j].radius;
+            if let Some(gap) = crossing_gap(model, &me, &agents[j], direction) {
+                spacing = spacing.min(gap);
+            }
             if d.dot(left).abs() > l {
                 return;
             }
@@ -637,6 +650,56 @@ impl Avoidance {
         out.clear();
         out.extend((0..agents.len()).map(|i| self.wish(model, agents, walls, i)));
     }
+}
+
+/// The cosine of the smallest angle (30°) between two walkers' ways for one to count as
+/// crossing the other's (see [`SpeedModel::crossing_horizon_s`]); those within 30° of the same
+/// or of the opposite way are followers or oncoming.
+const CROSSING_COS: f32 = 0.866;
+
+/// The gap `me` keeps along the unit `direction` for `other` crossing its way (m), or `None`
+/// when `other` does not make it yield (see [`SpeedModel::crossing_horizon_s`]): both walking
+/// (at least [`WALKING_SPEED`]), their ways 30–150° apart, `other` at the point where the two
+/// paths meet before `me`, and the bodies, each going on at its velocity (`me` at its speed
+/// along `direction`), touching within the horizon. The gap is how far `me` walks until they
+/// would touch.
+fn crossing_gap(
+    model: &SpeedModel,
+    me: &Pedestrian,
+    other: &Pedestrian,
+    direction: Vec2,
+) -> Option<f32> {
+    let horizon = model.crossing_horizon_s;
+    let u = me.velocity.dot(direction);
+    let uo = other.velocity.length();
+    if horizon <= 0.0 || u < WALKING_SPEED || uo < WALKING_SPEED {
+        return None;
+    }
+    let e = other.velocity / uo;
+    let det = e.perp_dot(direction);
+    if e.dot(direction).abs() >= CROSSING_COS || det.abs() < 1e-3 {
+        return None;
+    }
+    // The paths me + s·direction and other + r·e meet where s·direction − r·e = d.
+    let d = other.position - me.position;
+    let l = me.radius + other.radius;
+    let s = e.perp_dot(d) / det;
+    let r = direction.perp_dot(d) / det;
+    // Only for a meeting ahead of both (or just behind `other`), reached first by `other`.
+    if s <= 0.0 || r <= -l || s / u > horizon || s / u <= r / uo {
+        return None;
+    }
+    // Relative motion: the bodies touch where |d + w t| = l, if the closest approach within
+    // the horizon is nearer than that.
+    let w = other.velocity - direction * u;
+    let ww = w.length_squared().max(1e-9);
+    let t_closest = (-d.dot(w) / ww).clamp(0.0, horizon);
+    if (d + w * t_closest).length() >= l {
+        return None;
+    }
+    let b = d.dot(w);
+    let disc = (b * b - ww * (d.length_squared() - l * l)).max(0.0);
+    Some(u * ((-b - disc.sqrt()) / ww).max(0.0))
 }
 
 /// Weidmann's (1993) speed at density `rho` (persons/m²) as a fraction of the free speed:
@@ -674,6 +737,40 @@ mod tests {
             velocity: Vec2::ZERO,
             facing: Vec2::ZERO,
         }
+    }
+
+    #[test]
+    fn a_walker_yields_to_one_crossing_its_way_that_gets_there_first() {
+        // One walks +x from the origin, the other +y from (1.2, -1.0), both at 1.2 m/s: the
+        // second reaches (1.2, 0) in 0.83 s, the first in 1 s, and their bodies would touch
+        // (closest 0.14 m apart, under the 0.34 of two bodies). Neither is in the other's
+        // corridor ahead, so only the crossing rule sees it.
+        let model = SpeedModel {
+            step_turn: 0.0,
+            oncoming_horizon_s: 0.0,
+            ..SpeedModel::default()
+        };
+        let mut agents = [ped(0.0, 0.0, Vec2::X), ped(1.2, -1.0, Vec2::Y)];
+        agents[0].velocity = Vec2::X * 1.2;
+        agents[1].velocity = Vec2::Y * 1.2;
+        agents[0].facing = Vec2::X;
+        agents[1].facing = Vec2::Y;
+        let mut a = Avoidance::default();
+        let mut out = Vec::new();
+        a.wishes(&model, &agents, &Walls::default(), &mut out);
+        assert!(out[0].speed < 1.0, "the later one yields: {:?}", out[0]);
+        assert!(out[1].speed > 1.25, "the first one walks on: {:?}", out[1]);
+        // Without the rule the later one walks on into it.
+        let off = SpeedModel {
+            crossing_horizon_s: 0.0,
+            ..model
+        };
+        a.wishes(&off, &agents, &Walls::default(), &mut out);
+        assert!(out[0].speed > 1.25, "{:?}", out[0]);
+        // Far enough apart that the first is past when the second gets there: no yield.
+        agents[1].position = Vec2::new(1.2, -0.5);
+        a.wishes(&model, &agents, &Walls::default(), &mut out);
+        assert!(out[0].speed > 1.25, "{:?}", out[0]);
     }
 
     #[test]

@@ -66,42 +66,28 @@ fn steering(c: &mut Criterion) {
         let (peds, goals) = agents(n, 0.12, 7);
         let mut avoidance = Avoidance::default();
         let mut wishes = Vec::new();
-        group.bench_with_input(BenchmarkId::new("speed_model", n), &n, |b, _| {
-            b.iter(|| {
-                avoidance.wishes(&model, &peds, &benches, &mut wishes);
-                wishes.len()
-            });
-        });
-        // The same without the look-ahead for a way past those coming (the baseline of its cost).
+        // The model, and the same without the look-ahead for a way past those coming and
+        // without yielding to walkers crossing its way (the baselines of their costs).
         let straight = SpeedModel {
             oncoming_horizon_s: 0.0,
             ..model
         };
-        group.bench_with_input(
-            BenchmarkId::new("speed_model_no_lookahead", n),
-            &n,
-            |b, _| {
-                b.iter(|| {
-                    avoidance.wishes(&straight, &peds, &benches, &mut wishes);
-                    wishes.len()
-                });
-            },
-        );
-        // The same without yielding to walkers crossing its way (the baseline of its cost).
         let no_crossing = SpeedModel {
             crossing_horizon_s: 0.0,
             ..model
         };
-        group.bench_with_input(
-            BenchmarkId::new("speed_model_no_crossing", n),
-            &n,
-            |b, _| {
+        for (name, m) in [
+            ("speed_model", &model),
+            ("speed_model_no_lookahead", &straight),
+            ("speed_model_no_crossing", &no_crossing),
+        ] {
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
                 b.iter(|| {
-                    avoidance.wishes(&no_crossing, &peds, &benches, &mut wishes);
+                    avoidance.wishes(m, &peds, &benches, &mut wishes);
                     wishes.len()
                 });
-            },
-        );
+            });
+        }
         let positions: Vec<Vec2> = peds.iter().map(|p| p.position).collect();
         let facings: Vec<Vec2> = peds.iter().map(|p| p.desired).collect();
         let mut rule = SeparationRule::default();

@@ -85,8 +85,9 @@ pub struct SpeedModel {
     /// shortens the agent's gap ahead to how far it walks before they would touch. The
     /// model's spacing sees only those already in the corridor of its width ahead, so without
     /// it walkers crossing in the plaza brushed through each other (seed 1: 3.34 % of
-    /// agent-frames overlapping, 1.04 % by over 100 mm; with it 1.22 and 0.19 %). Followers
-    /// and oncoming walkers are not crossing: the fundamental diagram is unchanged.
+    /// agent-frames overlapping, 1.04 % by over 100 mm; with it 1.22 and 0.19 %). Only
+    /// neighbours within `cutoff` count. Followers and oncoming walkers are not crossing: the
+    /// ring's speeds stayed within 3 % of Weidmann's at 2 and 3 /m² (docs/CROWD.md).
     pub crossing_horizon_s: f32,
 }
 
@@ -672,7 +673,11 @@ fn crossing_gap(
     let horizon = model.crossing_horizon_s;
     let u = me.velocity.dot(direction);
     let uo = other.velocity.length();
-    if horizon <= 0.0 || u < WALKING_SPEED || uo < WALKING_SPEED {
+    if horizon <= 0.0
+        || !(me.velocity.is_finite() && other.velocity.is_finite())
+        || u < WALKING_SPEED
+        || uo < WALKING_SPEED
+    {
         return None;
     }
     let e = other.velocity / uo;

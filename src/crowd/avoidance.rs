@@ -611,6 +611,11 @@ impl Avoidance {
         let cutoff2 = model.cutoff * model.cutoff;
         let left = direction.perp();
         let mut spacing = f32::INFINITY;
+        // The agent's speed along `direction` where it may yield to walkers crossing its way
+        // (walking, and the rule on), found once for all its neighbours.
+        let crossing_speed = (model.crossing_horizon_s > 0.0 && me.velocity.is_finite())
+            .then(|| me.velocity.dot(direction))
+            .filter(|&u| u >= WALKING_SPEED);
         self.for_each_near(me.position, |j| {
             if j == i {
                 return;
@@ -620,7 +625,9 @@ impl Avoidance {
                 return;
             }
             let l = me.radius + agents[j].radius;
-            if let Some(gap) = crossing_gap(model, &me, &agents[j], direction) {
+            if let Some(gap) = crossing_speed
+                .and_then(|u| crossing_gap(model.crossing_horizon_s, &me, u, &agents[j], direction))
+            {
                 spacing = spacing.min(gap);
             }
             if d.dot(left).abs() > l {
@@ -658,26 +665,20 @@ impl Avoidance {
 /// or of the opposite way are followers or oncoming.
 const CROSSING_COS: f32 = 0.866;
 
-/// The gap `me` keeps along the unit `direction` for `other` crossing its way (m), or `None`
-/// when `other` does not make it yield (see [`SpeedModel::crossing_horizon_s`]): both walking
-/// (at least [`WALKING_SPEED`]), their ways 30–150° apart, `other` at the point where the two
-/// paths meet before `me`, and the bodies, each going on at its velocity (`me` at its speed
-/// along `direction`), touching within the horizon. The gap is how far `me` walks until they
-/// would touch.
+/// The gap `me`, walking at `u` along the unit `direction`, keeps for `other` crossing its way
+/// (m), or `None` when `other` does not make it yield (see [`SpeedModel::crossing_horizon_s`]):
+/// `other` walking (at least [`WALKING_SPEED`]), their ways 30–150° apart, `other` at the point
+/// where the two paths meet before `me`, and the bodies, each going on at its velocity,
+/// touching within `horizon` (s). The gap is how far `me` walks until they would touch.
 fn crossing_gap(
-    model: &SpeedModel,
+    horizon: f32,
     me: &Pedestrian,
+    u: f32,
     other: &Pedestrian,
     direction: Vec2,
 ) -> Option<f32> {
-    let horizon = model.crossing_horizon_s;
-    let u = me.velocity.dot(direction);
     let uo = other.velocity.length();
-    if horizon <= 0.0
-        || !(me.velocity.is_finite() && other.velocity.is_finite())
-        || u < WALKING_SPEED
-        || uo < WALKING_SPEED
-    {
+    if !other.velocity.is_finite() || uo < WALKING_SPEED {
         return None;
     }
     let e = other.velocity / uo;

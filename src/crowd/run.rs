@@ -285,21 +285,20 @@ pub fn overlaps(out: &Outcome) -> Overlaps {
         }));
         index.index(&peds, 1.0);
         for i in 0..peds.len() {
-            let mut depth = None::<f32>;
+            // The deepest overlap with another body (0 for none).
+            let mut depth = 0.0f32;
             index.for_each_near(peds[i].position, |j| {
                 if j != i {
                     let gap = peds[i].position.distance(peds[j].position)
                         - (peds[i].radius + peds[j].radius);
-                    if gap < 0.0 {
-                        depth = Some(depth.unwrap_or(0.0).max(-gap));
-                    }
+                    depth = depth.max(-gap);
                 }
             });
-            if let Some(d) = depth {
+            if depth > 0.0 {
                 hit += 1;
-                over_50 += usize::from(d > 0.05);
-                over_100 += usize::from(d > 0.1);
-                deepest = deepest.max(d);
+                over_50 += usize::from(depth > 0.05);
+                over_100 += usize::from(depth > 0.1);
+                deepest = deepest.max(depth);
             }
             total += 1;
         }

@@ -474,6 +474,21 @@ fn wanted_direction(
     }
 }
 
+/// `out[i] = f(i)` for every `i`, split over the compute threads in chunks of at least 256.
+fn in_parallel<T: Send>(out: &mut [T], f: impl Fn(usize) -> T + Sync) {
+    let chunk = out.len().div_ceil(8).max(256);
+    let f = &f;
+    bevy::tasks::ComputeTaskPool::get_or_init(bevy::tasks::TaskPool::default).scope(|scope| {
+        for (c, part) in out.chunks_mut(chunk).enumerate() {
+            scope.spawn(async move {
+                for (k, x) in part.iter_mut().enumerate() {
+                    *x = f(c * chunk + k);
+                }
+            });
+        }
+    });
+}
+
 /// The agents [`steer`] steers: the plaza's and those with a [`Goal`].
 type Steered = Or<(With<CrowdAgent>, With<Goal>)>;
 
@@ -507,7 +522,13 @@ pub fn steer(
             facings.push(Vec2::new(walker.heading().sin(), walker.heading().cos()));
             goals.push(target);
         }
-        rule.steer(positions, facings, goals, rule_out);
+        rule.index(positions);
+        rule_out.clear();
+        rule_out.resize(positions.len(), (Vec2::ZERO, 1.0));
+        let (rule, positions, facings, goals) = (&*rule, &*positions, &*facings, &*goals);
+        in_parallel(rule_out, |i| {
+            rule.steer_agent(positions, facings, goals[i], i)
+        });
         for ((_, mut steering, ..), (dir, tempo)) in agents.iter_mut().zip(rule_out.iter()) {
             steering.desired_heading = Some(dir.x.atan2(dir.y));
             steering.tempo_scale = *tempo;
@@ -552,16 +573,7 @@ pub fn steer(
         },
     );
     let (model, walls, avoid, all) = (&dynamics.model, &dynamics.walls, &*avoidance, &*peds);
-    let chunk = peds.len().div_ceil(8).max(256);
-    bevy::tasks::ComputeTaskPool::get_or_init(bevy::tasks::TaskPool::default).scope(|scope| {
-        for (c, out) in wishes.chunks_mut(chunk).enumerate() {
-            scope.spawn(async move {
-                for (k, w) in out.iter_mut().enumerate() {
-                    *w = avoid.wish(model, all, walls, c * chunk + k);
-                }
-            });
-        }
-    });
+    in_parallel(wishes, |i| avoid.wish(model, all, walls, i));
     for ((walker, mut steering, ..), (wish, ped)) in
         agents.iter_mut().zip(wishes.iter().zip(peds.iter()))
     {

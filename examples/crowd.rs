@@ -6,7 +6,7 @@
 //! ```sh
 //! cargo run --release --features demo --example crowd -- [--agents N] [--seed S] [--clip FILE.bvh]
 //!     [--screenshot OUT.png --frames K] [--no-overlay] [--markers] [--close | --eye-level]
-//!     [--offscreen] [--colour-by-age] [--boxes] [--scenario NAME] [--record DIR]
+//!     [--offscreen] [--size WxH] [--colour-by-age] [--boxes] [--scenario NAME] [--record DIR]
 //! ```
 //!
 //! `--scenario` loads one of the standard pedestrian scenarios (rimea1, ring, rimea6, rimea7,
@@ -75,10 +75,13 @@ struct Args {
     /// Start with the camera close to the plaza's centre.
     #[arg(long)]
     close: bool,
-    /// Render without a window into a 1280 × 720 image (no display needed): with
+    /// Render without a window into an image of `--size` (no display needed): with
     /// `--screenshot` save it, else time `--frames` frames and print the frame time.
     #[arg(long)]
     offscreen: bool,
+    /// The window's (or the offscreen image's) size in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720", value_parser = agewalk::render::parse_size)]
+    size: UVec2,
     /// Clothes in the colours of the agents' decades.
     #[arg(long)]
     colour_by_age: bool,
@@ -126,6 +129,7 @@ fn main() -> AppExit {
     agewalk::render::add_window_or_offscreen(
         &mut app,
         "agewalk crowd",
+        args.size,
         args.offscreen,
         args.frames,
     );

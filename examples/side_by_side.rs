@@ -5,6 +5,7 @@
 //!
 //! ```sh
 //! cargo run --release --example side_by_side -- [--screenshot OUT.png --frames K] [--offscreen]
+//!     [--size WxH]
 //! ```
 //!
 //! `--offscreen` renders without a window (a machine with a GPU and no display, or software
@@ -31,9 +32,13 @@ struct Args {
     /// Frames to render before the screenshot.
     #[arg(long, default_value_t = 120)]
     frames: u32,
-    /// Render without a window, into a 1280 × 720 image (16:9: see `OffscreenPlugin`).
+    /// Render without a window, into an image of `--size`.
     #[arg(long)]
     offscreen: bool,
+    /// The window's (or the offscreen image's) size in pixels, WIDTHxHEIGHT: a wide strip, so
+    /// the ten figures fill it.
+    #[arg(long, default_value = "1600x480", value_parser = agewalk::render::parse_size)]
+    size: UVec2,
 }
 
 /// The text shown over an agent.
@@ -53,6 +58,7 @@ fn main() -> AppExit {
     agewalk::render::add_window_or_offscreen(
         &mut app,
         "agewalk line-up",
+        args.size,
         args.offscreen,
         args.frames,
     );
@@ -165,7 +171,8 @@ fn setup(
         brightness: 600.0,
         ..default()
     });
-    // A true side view: orthographic, level, from +Z.
+    // A true side view: orthographic, level, from +Z, the line-up's width across the image and
+    // its height centred a little above the figures' middle (the labels sit at 2.05 m).
     commands.spawn((
         Camera3d::default(),
         Projection::Orthographic(OrthographicProjection {
@@ -174,7 +181,7 @@ fn setup(
             },
             ..OrthographicProjection::default_3d()
         }),
-        Transform::from_xyz(centre, 1.05, 10.0).looking_at(Vec3::new(centre, 1.05, 0.0), Vec3::Y),
+        Transform::from_xyz(centre, 1.1, 10.0).looking_at(Vec3::new(centre, 1.1, 0.0), Vec3::Y),
         FreeCamera::default(),
     ));
 }

@@ -126,15 +126,16 @@ pub struct ScreenshotAndExit {
     pub frames: u32,
 }
 
-/// Bevy's default plugins for a demo window of 1280 × 720 titled `title`, with the compute pool
-/// on every core ([`crate::ecs::crowd_task_pools`]: Bevy's default leaves one on 2 cores).
-pub fn demo_plugins(title: &str) -> impl PluginGroup {
+/// Bevy's default plugins for a demo window of `size` (logical pixels, width × height) titled
+/// `title`, with the compute pool on every core ([`crate::ecs::crowd_task_pools`]: Bevy's
+/// default leaves one on 2 cores).
+pub fn demo_plugins(title: &str, size: UVec2) -> impl PluginGroup {
     DefaultPlugins
         .set(crate::ecs::crowd_task_pools(None))
         .set(WindowPlugin {
             primary_window: Some(Window {
                 title: title.into(),
-                resolution: (1280, 720).into(),
+                resolution: (size.x, size.y).into(),
                 ..default()
             }),
             ..default()
@@ -154,31 +155,54 @@ pub fn offscreen_plugins() -> impl PluginGroup {
         .disable::<bevy::winit::WinitPlugin>()
 }
 
-/// The demos' rendering: a window of 1280 × 720 titled `title` (redrawn continuously), or with
+/// The demos' window size (1280 × 720).
+pub const DEMO_SIZE: UVec2 = UVec2::new(1280, 720);
+
+/// A window or image size from the command line, `WIDTHxHEIGHT` in pixels (`1600x600`), each
+/// from 16 to 8192.
+pub fn parse_size(s: &str) -> Result<UVec2, String> {
+    let bad = || format!("size {s:?}: wants WIDTHxHEIGHT in pixels, e.g. 1600x600");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        return Err(format!(
+            "size {s:?}: width and height must be 16 to 8192 pixels"
+        ));
+    }
+    Ok(UVec2::new(w, h))
+}
+
+/// The demos' rendering: a window of `size` titled `title` (redrawn continuously), or with
 /// `offscreen` no window and an image of that size ([`OffscreenPlugin`], `frames` to run when
 /// no screenshot is asked for).
-pub fn add_window_or_offscreen(app: &mut App, title: &str, offscreen: bool, frames: u32) {
+pub fn add_window_or_offscreen(
+    app: &mut App,
+    title: &str,
+    size: UVec2,
+    offscreen: bool,
+    frames: u32,
+) {
     if offscreen {
         app.add_plugins(offscreen_plugins())
             .add_plugins(OffscreenPlugin {
-                width: 1280,
-                height: 720,
+                width: size.x,
+                height: size.y,
                 frames,
             });
     } else {
-        app.add_plugins(demo_plugins(title))
+        app.add_plugins(demo_plugins(title, size))
             .insert_resource(bevy::winit::WinitSettings::continuous());
     }
 }
 
 /// Rendering without a window (`--offscreen`): every 3D camera draws into one image of this
 /// size ([`OffscreenTarget`]), [`ScreenshotAndExit`] saves that image, and without a screenshot
-/// the app times its frames ([`FrameTimes`]) and exits after `frames`.
-///
-/// Known problem: keep the size 16:9 (the demos use 1280 × 720). At another aspect (tried:
-/// 1600 × 600) the picture comes out stretched sideways, as if the cameras' projection kept a
-/// 16:9 aspect; marking the projection changed after the target is set did not help. Not
-/// understood yet.
+/// the app times its frames ([`FrameTimes`]) and exits after `frames`. Any size and aspect
+/// works: the cameras' projections follow the image (the crowd demo at 1600 × 600 and the
+/// line-up at 1600 × 480 checked by eye, 2026-12-22).
 #[derive(Clone, Debug, PartialEq)]
 pub struct OffscreenPlugin {
     /// Image width (px).
@@ -286,5 +310,22 @@ fn screenshot_and_exit(
     if frame.0 > shot.frames + 300 {
         error!("the screenshot never arrived");
         exit.write(AppExit::error());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_as_width_by_height_or_say_what_is_wrong() {
+        assert_eq!(parse_size("1600x600"), Ok(UVec2::new(1600, 600)));
+        assert_eq!(parse_size("640X480"), Ok(UVec2::new(640, 480)));
+        for bad in [
+            "1600", "x600", "1600x", "16.5x9", "-1x5", "0x600", "9000x100", "",
+        ] {
+            let e = parse_size(bad).unwrap_err();
+            assert!(e.contains(&format!("{bad:?}")), "{e}");
+        }
     }
 }

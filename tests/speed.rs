@@ -443,7 +443,20 @@ fn a_standing_walker_turns_on_the_spot_by_stepping() {
     let want = 2.5f32;
     let mut at_stand: Option<(Vec3, f32)> = None;
     let mut steps = Steps::default();
+    // The largest fall of a foot point (heels and balls) in one frame onto the floor (ending
+    // within 6 mm of it), from the output joints.
+    let (mut feet_before, mut landing_drop) = (None::<[Vec3; 4]>, 0.0f32);
     let (report, states, trail, app, e) = stand_then(900, |app, e, standing| {
+        let pose = app.world().get::<WalkerPose>(e).unwrap();
+        let points = agewalk::ecs::feet::foot_points(shipped(), pose, 1.0);
+        if let (Some(before), true) = (feet_before, standing >= 30) {
+            for (b, p) in before.iter().zip(&points) {
+                if p.y < 0.006 {
+                    landing_drop = landing_drop.max(b.y - p.y);
+                }
+            }
+        }
+        feet_before = Some(points);
         if standing == 30 {
             let g = app.world().get::<Transform>(e).unwrap().translation;
             at_stand = Some((g, feet_facing(app, e)));
@@ -503,6 +516,19 @@ fn a_standing_walker_turns_on_the_spot_by_stepping() {
         jump <= JUMP_BOUND_M,
         "pelvis second difference {:.2} mm",
         jump * 1e3
+    );
+    // Each step on the spot lands a leg at rest, its foot pointing down; the swing held it by
+    // its toe tip, the stance by its heel, and the foot came down 40 mm in the touch-down frame
+    // (39.9 mm in the bottleneck); now the landing point comes to its stance height over the
+    // swing's last tenth.
+    println!(
+        "largest landing drop in a frame: {:.1} mm",
+        landing_drop * 1e3
+    );
+    assert!(
+        landing_drop < 0.02,
+        "a foot came down {:.1} mm in one frame onto the floor",
+        landing_drop * 1e3
     );
 }
 

@@ -735,6 +735,7 @@ fn move_feet(
         ground - cycle.ground_y(),
     )
     .with_clearance(params.foot_clearance)
+    .with_leg_swing(w.leg_scale)
     // Along a smoothstep: the feet's pitch, and with it the body's height, starts and ends
     // its change at rest (a linear ramp lifted the body 21 mm at a constant 0.11 m/s from a
     // stand, a jolt at each end).

@@ -52,6 +52,13 @@ const PITCH_RELEASE_S: f32 = 0.15;
 /// comes down for its landing from there on ([`FootLock::lowering_to_reach`]).
 const LAND_REACH_FROM: f32 = 0.6;
 
+/// How far through its swing (0 to 1) a leg at rest begins to bring its foot to the height its
+/// landing point will be held at ([`LockInput::with_leg_swing`]). From 0.9 the largest drop of
+/// a landing foot in one frame is 16 mm (40 mm before; bottleneck seed 1); from 0.8 or 0.85 it
+/// is 10-12 mm, but the ring at 4 /m² slid a planted foot 0.57 mm a frame (0.38 before, bound
+/// 0.5): the heel comes down early while the foot still moves.
+const LAND_HEIGHT_FROM: f32 = 0.9;
+
 /// Within this distance (m) of a straight leg, the body's lowering for the other planted foot
 /// to reach its hold eases in ([`FootLock::lowering_to_reach`]).
 const REACH_EASE_M: f32 = 0.01;
@@ -147,6 +154,9 @@ pub struct LockInput<'a> {
     /// How far the walker is standing (0 walking, 1 standing): planted feet are pitched flat
     /// onto the floor and held at their flat heights, by this fraction.
     pub stand: f32,
+    /// The walk's own factor on the leg swing (1 the walk's full stride, 0 legs at rest: a step
+    /// on the spot, the closing step of a stop; see [`LockInput::with_leg_swing`]).
+    pub leg_swing: f32,
 }
 
 impl<'a> LockInput<'a> {
@@ -172,7 +182,23 @@ impl<'a> LockInput<'a> {
             height_bias,
             clearance: 1.0,
             stand: 0.0,
+            leg_swing: 1.0,
         }
+    }
+
+    /// The same with the walk's factor on the leg swing, `leg_swing` (1 its full stride, 0 legs
+    /// at rest). Legs at rest take the cycle's mean ankle angle, which points the foot down
+    /// (about 14° for the shipped clip): the swing holds such a foot by its toe tip at the base
+    /// pose's lowest height, and the stance its heel at the base pose's heel height, so the
+    /// foot came down about 4 cm in the touch-down frame. By `1 − leg_swing` of the way, over
+    /// the end of the swing, the point it lands on is brought to the height it will be held at.
+    pub fn with_leg_swing(mut self, leg_swing: f32) -> LockInput<'a> {
+        self.leg_swing = if leg_swing.is_finite() {
+            leg_swing.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        self
     }
 
     /// The same with `stand` (0 walking … 1 standing, see [`LockInput::stand`]).
@@ -495,13 +521,7 @@ impl FootLock {
                     if x <= 0.0 {
                         continue;
                     }
-                    // The support it lands on.
-                    let s = match base.stance(side) {
-                        [stance] => base.support_at(side, stance.start),
-                        _ => None,
-                    }
-                    .unwrap_or(Support::Heel);
-                    (s, x * x * (3.0 - 2.0 * x))
+                    (landing_support(base, side), x * x * (3.0 - 2.0 * x))
                 }
             };
             let support = self.to_world(base.support_point(model, side, s));
@@ -679,14 +699,27 @@ impl FootLock {
                     // none at lift-off and touch-down, so the foot lands as steeply as it did.
                     let floor = base.ground_y() + input.height_bias;
                     let low = base.foot_lowest_point(model, side) + self.offset.y;
-                    let window = base
-                        .swing_progress(side, input.phase)
-                        .map_or(0.0, |s| (std::f32::consts::PI * s).sin());
+                    let progress = base.swing_progress(side, input.phase);
+                    let window = progress.map_or(0.0, |s| (std::f32::consts::PI * s).sin());
                     let k = 1.0 + (input.clearance - 1.0) * window;
                     let wanted = floor
                         + k * (input.base_heights.foot_lowest(side) + input.height_bias - floor)
                             .max(0.0);
-                    shift.y += wanted - low;
+                    let mut rise = wanted - low;
+                    // A leg at rest lands its foot at the height the stance will hold its
+                    // landing point at (see `LockInput::with_leg_swing`), brought there over
+                    // the end of the swing along a smoothstep.
+                    let x = progress.map_or(0.0, |p| {
+                        ((p - LAND_HEIGHT_FROM) / (1.0 - LAND_HEIGHT_FROM)).clamp(0.0, 1.0)
+                    });
+                    let weight = (1.0 - input.leg_swing) * x * x * (3.0 - 2.0 * x);
+                    if weight > 0.0 {
+                        let s = landing_support(base, side);
+                        let at = base.support_point(model, side, s).y + self.offset.y;
+                        let landing = input.support_height(side, s) + input.height_bias - at;
+                        rise += (landing - rise) * weight;
+                    }
+                    shift.y += rise;
                     shift
                 }
             };
@@ -837,6 +870,16 @@ fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose) {
             Quat::from_axis_angle(axis, turn),
         );
     }
+}
+
+/// The support a swinging foot lands on: the one its stance begins with in the base cycle
+/// (the heel if the cycle does not say).
+fn landing_support(base: &GaitCycle, side: Side) -> Support {
+    match base.stance(side) {
+        [stance] => base.support_at(side, stance.start),
+        _ => None,
+    }
+    .unwrap_or(Support::Heel)
 }
 
 /// The lower of a foot's heel and ball (toe joint) points, model space.

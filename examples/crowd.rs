@@ -79,7 +79,7 @@ struct Args {
     /// `--screenshot` save it, else time `--frames` frames and print the frame time.
     #[arg(long)]
     offscreen: bool,
-    /// The window's (or the offscreen image's) size in pixels, WIDTHxHEIGHT.
+    /// The window's (or the offscreen image's) size in pixels, `WIDTHxHEIGHT`.
     #[arg(long, default_value = "1280x720", value_parser = agewalk::render::parse_size)]
     size: UVec2,
     /// Clothes in the colours of the agents' decades.

@@ -35,7 +35,7 @@ struct Args {
     /// Render without a window, into an image of `--size`.
     #[arg(long)]
     offscreen: bool,
-    /// The window's (or the offscreen image's) size in pixels, WIDTHxHEIGHT: a wide strip, so
+    /// The window's (or the offscreen image's) size in pixels, `WIDTHxHEIGHT`: a wide strip, so
     /// the ten figures fill it.
     #[arg(long, default_value = "1600x480", value_parser = agewalk::render::parse_size)]
     size: UVec2,

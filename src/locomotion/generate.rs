@@ -193,21 +193,13 @@ impl<'a> LockInput<'a> {
     /// foot came down about 4 cm in the touch-down frame. By `1 − leg_swing` of the way, over
     /// the end of the swing, the point it lands on is brought to the height it will be held at.
     pub fn with_leg_swing(mut self, leg_swing: f32) -> LockInput<'a> {
-        self.leg_swing = if leg_swing.is_finite() {
-            leg_swing.clamp(0.0, 1.0)
-        } else {
-            1.0
-        };
+        self.leg_swing = unit_or(leg_swing, 1.0);
         self
     }
 
     /// The same with `stand` (0 walking … 1 standing, see [`LockInput::stand`]).
     pub fn with_stand(mut self, stand: f32) -> LockInput<'a> {
-        self.stand = if stand.is_finite() {
-            stand.clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        self.stand = unit_or(stand, 0.0);
         self
     }
 
@@ -869,6 +861,15 @@ fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose) {
             centre,
             Quat::from_axis_angle(axis, turn),
         );
+    }
+}
+
+/// `x` clamped to 0–1, or `fallback` if it is not finite.
+fn unit_or(x: f32, fallback: f32) -> f32 {
+    if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        fallback
     }
 }
 

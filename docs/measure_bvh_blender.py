@@ -16,7 +16,11 @@ and measured from the joints Blender evaluates, without agewalk's code:
   least 10 frames within 2 cm of its lowest, and how far it moves along the ground in each frame
   of such a run, leaving out the first and last 2 frames (touch-down and lift-off), and how
   many of the skating frames above fall in such a plant (the rest are swings passing low);
-- the walking speed, from the pelvis's ground track.
+- the walking speed, from the pelvis's ground track while it moves faster than 0.3 m/s; the stride, from one plant of a ball to
+  the next; the knee's flexion over the foot's plants while walking (180 deg less the hip-knee-ankle
+  angle);
+  the trunk's lean from vertical towards the way the pelvis goes (pelvis to neck, while it
+  walks faster than 0.3 m/s); with the agent's age from DIR/agents.txt.
 
     python3 docs/measure_bvh_blender.py DIR [DIR ...]
 
@@ -90,8 +94,9 @@ def runs(flags, shortest):
     return out
 
 
-def measure(bvh, tracks, toes, scale, skip):
-    joints = [("Hips", False)] + [(t, False) for t in toes]
+def measure(bvh, tracks, toes, scale, skip, legs, neck):
+    joints = [("Hips", False), (neck, False)] + [(t, False) for t in toes]
+    joints += [(j, False) for leg in legs for j in leg]
     frames, dt = evaluate(bvh, joints, scale)
     frames = frames[skip:]
     agent = int(bvh.stem.split("_")[1]) if bvh.stem.startswith("agent_") else -1
@@ -124,10 +129,42 @@ def measure(bvh, tracks, toes, scale, skip):
         skating += skates
         skating_planted += in_plant
     hips = [at[("Hips", False)] for at in frames]
-    travel = sum(
-        math.hypot(hips[k][0] - hips[k - 1][0], hips[k][2] - hips[k - 1][2])
-        for k in range(1, len(hips))
-    )
+    # The walking speed: the pelvis's ground speed over the frames it moves faster than
+    # 0.3 m/s (over half a second), so standing at the start or the goal does not count.
+    w = max(1, int(round(0.25 / dt)))
+    walking, walking_at = [], set()
+    for k in range(w, len(hips) - w):
+        v = math.hypot(hips[k + w][0] - hips[k - w][0], hips[k + w][2] - hips[k - w][2])
+        if v / (2 * w * dt) >= 0.3:
+            walking_at.add(k)
+            walking.append(math.hypot(hips[k][0] - hips[k - 1][0], hips[k][2] - hips[k - 1][2]))
+    # Knee flexion (180 deg less the hip-knee-ankle angle) over each foot's plants while the
+    # pelvis walks, and the
+    # stride: the ball's travel from one plant to the next of the same foot.
+    knees, strides = [], []
+    for t, (hip, knee, ankle) in zip(toes, legs):
+        for k in sorted(planted[t] & walking_at):
+            h, n, a = (frames[k][(j, False)] for j in (hip, knee, ankle))
+            u, v = [p - q for p, q in zip(h, n)], [p - q for p, q in zip(a, n)]
+            c = sum(p * q for p, q in zip(u, v)) / (math.dist(h, n) * math.dist(a, n))
+            knees.append(180.0 - math.degrees(math.acos(max(-1.0, min(1.0, c)))))
+        mids = []
+        for s, e in runs([k in planted[t] for k in range(len(frames))], 1):
+            mids.append(frames[(s + e) // 2][(t, False)])
+        strides += [math.hypot(b[0] - a[0], b[2] - a[2]) for a, b in zip(mids, mids[1:])]
+    # Trunk flexion: the pelvis-to-neck line's lean from vertical towards the way the pelvis
+    # goes (over half a second), while it walks faster than 0.3 m/s.
+    trunk = []
+    for k in range(w, len(frames) - w):
+        fx, fz = hips[k + w][0] - hips[k - w][0], hips[k + w][2] - hips[k - w][2]
+        run = math.hypot(fx, fz)
+        if run / (2 * w * dt) < 0.3:
+            continue
+        nk = frames[k][(neck, False)]
+        up = [nk[0] - hips[k][0], nk[1] - hips[k][1], nk[2] - hips[k][2]]
+        forward = (up[0] * fx + up[2] * fz) / run
+        trunk.append(math.degrees(math.atan2(forward, up[1])))
+    mean = lambda v: sum(v) / len(v) if v else float("nan")
     slides.sort()
     return {
         "agent": agent,
@@ -139,7 +176,10 @@ def measure(bvh, tracks, toes, scale, skip):
         "slide_median_mm": 1000 * slides[len(slides) // 2] if slides else float("nan"),
         "slide_p99_mm": 1000 * slides[int(0.99 * (len(slides) - 1))] if slides else float("nan"),
         "slide_max_mm": 1000 * slides[-1] if slides else float("nan"),
-        "speed": travel / (dt * max(1, len(frames) - 1)),
+        "speed": sum(walking) / (dt * len(walking)) if walking else float("nan"),
+        "knee": mean(knees),
+        "trunk": mean(trunk),
+        "stride": mean(strides),
     }
 
 
@@ -148,6 +188,9 @@ def main():
     ap.add_argument("dirs", nargs="+", type=pathlib.Path, help="recordings (or BVH files)")
     ap.add_argument("--left", default="LeftToeBase")
     ap.add_argument("--right", default="RightToeBase")
+    ap.add_argument("--left-leg", default="LeftUpLeg,LeftLeg,LeftFoot", help="hip,knee,ankle")
+    ap.add_argument("--right-leg", default="RightUpLeg,RightLeg,RightFoot", help="hip,knee,ankle")
+    ap.add_argument("--neck", default="Neck")
     ap.add_argument(
         "--scale",
         type=float,
@@ -162,27 +205,36 @@ def main():
     )
     args = ap.parse_args()
     for d in args.dirs:
+        ages = {}
         if d.is_file():
             # A BVH of its own (the base clip): no trajectory to hold it to.
             tracks, bvhs = {}, [d]
         else:
             tracks = load_tracks(d / "trajectories.txt")
+            if (d / "agents.txt").exists():
+                for line in (d / "agents.txt").read_text().splitlines():
+                    if line.strip() and not line.startswith("#"):
+                        ages[int(line.split()[0])] = float(line.split()[2])
             bvhs = sorted(d.glob("agent_*.bvh"), key=lambda p: int(p.stem.split("_")[1]))
         if not bvhs:
             sys.exit(f"{d}: no agent_*.bvh")
         print(f"{d}: {len(bvhs)} BVH files, Blender {bpy.app.version_string}")
         print(
             "agent frames  track(mm)  skate-ratio (in plants)  plant-frames"
-            "  slide median/p99/max (mm/frame)  speed (m/s)"
+            "  slide median/p99/max (mm/frame)  speed (m/s)  age  stride (m)"
+            "  knee in stance (deg)  trunk (deg)"
         )
         worst = {"track_m": 0.0, "skate_ratio": 0.0, "skate_planted": 0, "slide_max_mm": 0.0}
         for bvh in bvhs:
-            m = measure(bvh, tracks, [args.left, args.right], args.scale, args.skip)
+            legs = [tuple(args.left_leg.split(",")), tuple(args.right_leg.split(","))]
+            m = measure(bvh, tracks, [args.left, args.right], args.scale, args.skip, legs, args.neck)
+            m["age"] = ages.get(m["agent"], float("nan"))
             print(
                 f"{m['agent']:5d} {m['frames']:6d} {1000 * m['track_m']:9.3f} {m['skate_ratio']:12.4f}"
                 f" ({m['skate_planted']:4d})"
                 f" {m['plant_frames']:13d}   {m['slide_median_mm']:.3f} / {m['slide_p99_mm']:.3f} /"
-                f" {m['slide_max_mm']:.3f}   {m['speed']:.3f}"
+                f" {m['slide_max_mm']:.3f}   {m['speed']:.3f}  {m['age']:5.1f}  {m['stride']:.3f}"
+                f"  {m['knee']:5.1f}  {m['trunk']:5.1f}"
             )
             for k in worst:
                 worst[k] = max(worst[k], m[k])

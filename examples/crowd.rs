@@ -347,15 +347,24 @@ fn scene(
     });
     commands.spawn((
         Camera3d::default(),
-        if let Some((centre, extent)) = scenario_view {
-            Transform::from_xyz(centre.x, extent * 0.7 + 4.0, centre.y + extent * 0.8 + 4.0)
-                .looking_at(Vec3::new(centre.x, 0.0, centre.y), Vec3::Y)
-        } else if args.eye_level {
-            Transform::from_xyz(0.0, 1.6, 7.0).looking_at(Vec3::new(0.0, 1.0, 0.0), Vec3::Y)
-        } else if args.close {
-            Transform::from_xyz(0.0, 4.0, 9.0).looking_at(Vec3::new(0.0, 0.5, 0.0), Vec3::Y)
-        } else {
-            Transform::from_xyz(0.0, 16.0, 30.0).looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::Y)
+        {
+            // About the plaza's centre, or the scenario's (whose own view, from above and in
+            // front, is the default there; --eye-level and --close still apply).
+            let c = scenario_view.map_or(Vec3::ZERO, |(c, _)| Vec3::new(c.x, 0.0, c.y));
+            if args.eye_level {
+                Transform::from_translation(c + Vec3::new(0.0, 1.6, 7.0))
+                    .looking_at(c + Vec3::new(0.0, 1.0, 0.0), Vec3::Y)
+            } else if args.close {
+                Transform::from_translation(c + Vec3::new(0.0, 4.0, 9.0))
+                    .looking_at(c + Vec3::new(0.0, 0.5, 0.0), Vec3::Y)
+            } else if let Some((_, extent)) = scenario_view {
+                Transform::from_translation(
+                    c + Vec3::new(0.0, extent * 0.7 + 4.0, extent * 0.8 + 4.0),
+                )
+                .looking_at(c, Vec3::Y)
+            } else {
+                Transform::from_xyz(0.0, 16.0, 30.0).looking_at(Vec3::new(0.0, 0.0, 2.0), Vec3::Y)
+            }
         },
         FreeCamera {
             walk_speed: 8.0,

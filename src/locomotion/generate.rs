@@ -506,14 +506,12 @@ impl FootLock {
             let (s, weight) = match input.support[i] {
                 Some(s) => (s, 1.0),
                 None => {
-                    let Some(p) = base.swing_progress(side, input.phase) else {
-                        continue;
-                    };
-                    let x = ((p - LAND_REACH_FROM) / (1.0 - LAND_REACH_FROM)).clamp(0.0, 1.0);
-                    if x <= 0.0 {
+                    let weight =
+                        landing_ramp(base.swing_progress(side, input.phase), LAND_REACH_FROM);
+                    if weight <= 0.0 {
                         continue;
                     }
-                    (landing_support(base, side), x * x * (3.0 - 2.0 * x))
+                    (landing_support(base, side), weight)
                 }
             };
             let support = self.to_world(base.support_point(model, side, s));
@@ -701,10 +699,7 @@ impl FootLock {
                     // A leg at rest lands its foot at the height the stance will hold its
                     // landing point at (see `LockInput::with_leg_swing`), brought there over
                     // the end of the swing along a smoothstep.
-                    let x = progress.map_or(0.0, |p| {
-                        ((p - LAND_HEIGHT_FROM) / (1.0 - LAND_HEIGHT_FROM)).clamp(0.0, 1.0)
-                    });
-                    let weight = (1.0 - input.leg_swing) * x * x * (3.0 - 2.0 * x);
+                    let weight = (1.0 - input.leg_swing) * landing_ramp(progress, LAND_HEIGHT_FROM);
                     if weight > 0.0 {
                         let s = landing_support(base, side);
                         let at = base.support_point(model, side, s).y + self.offset.y;
@@ -871,6 +866,13 @@ fn unit_or(x: f32, fallback: f32) -> f32 {
     } else {
         fallback
     }
+}
+
+/// How far a swing at `progress` (0 to 1, `None` when not swinging) is into its landing begun
+/// at `from`: 0 until then, 1 at touch-down, along a smoothstep.
+fn landing_ramp(progress: Option<f32>, from: f32) -> f32 {
+    let x = progress.map_or(0.0, |p| ((p - from) / (1.0 - from)).clamp(0.0, 1.0));
+    x * x * (3.0 - 2.0 * x)
 }
 
 /// The support a swinging foot lands on: the one its stance begins with in the base cycle

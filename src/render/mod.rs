@@ -155,9 +155,6 @@ pub fn offscreen_plugins() -> impl PluginGroup {
         .disable::<bevy::winit::WinitPlugin>()
 }
 
-/// The demos' window size (1280 × 720).
-pub const DEMO_SIZE: UVec2 = UVec2::new(1280, 720);
-
 /// A window or image size from the command line, `WIDTHxHEIGHT` in pixels (`1600x600`), each
 /// from 16 to 8192.
 pub fn parse_size(s: &str) -> Result<UVec2, String> {

@@ -278,6 +278,89 @@ fn a_stop_from_full_speed_keeps_both_feet_planted_and_in_reach() {
     );
 }
 
+/// The runs of `true` at least `shortest` long, as `start..end`.
+fn runs(flags: &[bool], shortest: usize) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (k, &f) in flags.iter().chain([&false]).enumerate() {
+        match (f, start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                if k - s >= shortest {
+                    out.push(s..k);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The closing step of a stop lands a leg at rest, its foot pointing down, ball first: the
+/// ball stays where it came down while the heel follows. Measured as an animator's tool would,
+/// from the toe joints alone (as `docs/measure_bvh_blender.py` does on the recorded BVH): a
+/// ball is planted over each run of at least 10 frames within 2 cm of its lowest, and moves at
+/// most 0.5 mm along the floor in any frame of it but the first 3 and last 2. Twenty-four
+/// walkers of 30 to 76, each stopped at another moment of the step. (Held by the heel from
+/// touch-down, the foot was pitched about the raised heel to keep its ball on the floor, and the
+/// ball slid 0.70 mm in a frame as the heel came down; in rimea7's recordings, in Blender,
+/// 0.64-0.74 mm in 6 of 50 walks.)
+#[test]
+fn a_stop_s_closing_step_lands_on_the_ball_and_keeps_it_still() {
+    use agewalk::motion::Side;
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let agents: Vec<(Entity, usize)> = (0..24)
+        .map(|k| {
+            let e = app
+                .world_mut()
+                .spawn((
+                    AgeWalk::from_age(30.0 + 2.0 * k as f32),
+                    Transform::from_xyz(3.0 * k as f32, 0.0, 0.0),
+                ))
+                .id();
+            (e, 150 + 3 * k)
+        })
+        .collect();
+    let toes = Side::BOTH.map(|s| shipped().cycle().joints().side(s).toe.unwrap());
+    let mut balls = vec![[Vec::new(), Vec::new()]; agents.len()];
+    for f in 0..420 {
+        app.update();
+        for (k, &(e, stop)) in agents.iter().enumerate() {
+            let pose = app.world().get::<WalkerPose>(e).unwrap();
+            for (i, &t) in toes.iter().enumerate() {
+                balls[k][i].push(pose.world.positions[t]);
+            }
+            app.world_mut()
+                .get_mut::<WalkSteering>(e)
+                .unwrap()
+                .speed_factor = if f >= stop { 0.0 } else { 1.0 };
+        }
+    }
+    let (mut worst, mut planted) = (0.0f32, 0usize);
+    for ball in balls.iter().flatten() {
+        let lowest = ball.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+        let low: Vec<bool> = ball.iter().map(|p| p.y - lowest < 0.02).collect();
+        for run in runs(&low, 10) {
+            for k in run.start + 3..run.end - 2 {
+                let d = ball[k] - ball[k - 1];
+                worst = worst.max(Vec2::new(d.x, d.z).length());
+                planted += 1;
+            }
+        }
+    }
+    println!(
+        "balls planted in {planted} frames, the largest move along the floor {:.3} mm",
+        worst * 1e3
+    );
+    assert!(planted > 24 * 2 * 100, "{planted} planted frames");
+    assert!(
+        worst <= SLIDE_BOUND_M,
+        "a planted ball slid {:.3} mm in a frame",
+        worst * 1e3
+    );
+}
+
 /// A stop asked for late in a swing lets that step land where it was going and closes the
 /// feet with the next step, as people stop: measured from the output joints, the swinging heel
 /// of every such stop (of twelve, from full speed, at different moments of the step) only

@@ -63,6 +63,17 @@ const LAND_HEIGHT_FROM: f32 = 0.9;
 /// to reach its hold eases in ([`FootLock::lowering_to_reach`]).
 const REACH_EASE_M: f32 = 0.01;
 
+/// A foot that comes down with its ball at most this high above its flat height and its heel
+/// higher than that above its own (m) lands on its ball ([`FootLock::land_toe_first`]).
+const TOE_FIRST_M: f32 = 1e-3;
+/// A foot landed on its ball goes over to its heel once the heel is down to this height above
+/// the height the heel is held at (m).
+const TOE_FIRST_END_M: f32 = 2e-4;
+/// Only legs nearly at rest land on the ball first ([`LockInput::leg_swing`] under this): in a
+/// jam's short slow steps (a leg swing of about 0.45) the heel, held up until it came down,
+/// often never did before the step rolled on to the ball, and the walker went on tiptoe.
+const TOE_FIRST_LEG_SWING: f32 = 0.1;
+
 /// A hold fading out smoothly: from `start`, leaving at `rate` (per second), to zero with zero
 /// speed after the fade's duration (a cubic Hermite curve), so neither the held point's place
 /// nor its speed jumps when the fade begins or ends.
@@ -268,6 +279,13 @@ pub struct FootLock {
     /// Per foot: that pitch (in `x`), fading out over [`PITCH_RELEASE_S`] once its support
     /// changed.
     pitch_release: [Fade; 2],
+    /// Per foot: planted on its ball while its heel comes down ([`FootLock::land_toe_first`]).
+    toe_first: [Option<f32>; 2],
+    /// Per foot: where the last frame left its heel point and ball (world), `None` before the
+    /// first frame.
+    feet_at: [Option<[Vec3; 2]>; 2],
+    /// The pivot's landing on its ball ended this frame: it is anchored afresh.
+    reanchor: bool,
     fresh: bool,
 }
 
@@ -299,6 +317,9 @@ impl FootLock {
                 t: PITCH_RELEASE_S,
                 ..Fade::default()
             }; 2],
+            toe_first: [None; 2],
+            feet_at: [None; 2],
+            reanchor: false,
             fresh: true,
         }
     }
@@ -408,6 +429,61 @@ impl FootLock {
             }
             let centre = base.support_point(model, side, Support::Heel);
             turn_foot_about(input, model, side, centre, Quat::from_rotation_y(turn));
+        }
+    }
+
+    /// A foot whose ball touched the floor before its heel (a leg at rest points the foot
+    /// down: the closing step of a stop, a step on the spot) is held by its ball where it came
+    /// down until the heel is down too (to within [`TOE_FIRST_END_M`] of the height the heel
+    /// is held at), then by its heel. Held by the heel from touch-down, such a foot was pitched
+    /// about the raised heel to keep its ball on the floor, and as the heel came down the ball
+    /// slid along the floor (0.6-0.7 mm in a frame, found in Blender from rimea7's recorded
+    /// walks). Judged from where the last frame put the feet (`FootLock::feet_at`), for legs
+    /// nearly at rest ([`TOE_FIRST_LEG_SWING`]): the ball down to within [`TOE_FIRST_M`] of its
+    /// flat height (or under it) and the heel higher above its own by more than that. The ball
+    /// is held at the height it came down at. Turns `input`'s supports and heights into the
+    /// ones the lock holds this frame.
+    fn land_toe_first(&mut self, input: &mut LockInput) {
+        let base = input.base;
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            let is_pivot = self.selector.current().is_some_and(|p| p.side == side);
+            let Some([heel, ball]) = self.feet_at[i].map(|p| p.map(|p| p.y - input.height_bias))
+            else {
+                self.toe_first[i] = None;
+                continue;
+            };
+            if input.support[i] != Some(Support::Heel) {
+                // The cycle moves on to the ball (or lifts the foot) before the heel is down:
+                // the ball's height is the cycle's from now on, taken up as at a change of
+                // support (the body's height fades over to it).
+                self.reanchor |= self.toe_first[i].take().is_some() && is_pivot;
+                continue;
+            }
+            let held = match self.toe_first[i] {
+                Some(h) if heel - input.support_height(side, Support::Heel) > TOE_FIRST_END_M => h,
+                Some(_) => {
+                    // The heel takes over where the last frame left it: its hold from the
+                    // ball's would move the foot by the difference of flattening it about
+                    // the one point or the other (2 mm).
+                    self.toe_first[i] = None;
+                    self.reanchor |= is_pivot;
+                    if let Some([heel, _]) = self.feet_at[i] {
+                        self.held[i] = Some((Support::Heel, heel));
+                    }
+                    continue;
+                }
+                None if self.held[i].is_none() && input.leg_swing < TOE_FIRST_LEG_SWING => {
+                    let ball_up = ball - base.flat_height(side, Support::Toe);
+                    let heel_up = heel - base.flat_height(side, Support::Heel);
+                    if ball_up > TOE_FIRST_M || heel_up <= ball_up + TOE_FIRST_M {
+                        continue;
+                    }
+                    *self.toe_first[i].insert(ball)
+                }
+                None => continue,
+            };
+            input.support[i] = Some(Support::Toe);
+            input.base_heights.support[i][1] = held;
         }
     }
 
@@ -553,6 +629,9 @@ impl FootLock {
     /// kinematics of the frame's pose); on return it carries the IK holds.
     /// World = `heading · model + offset`.
     pub fn apply(&mut self, input: &LockInput, model: &mut ModelPose) {
+        let mut landing = *input;
+        self.land_toe_first(&mut landing);
+        let input = &landing;
         let base = input.base;
         self.hold_foot_yaw(input, model);
         self.release_pitch(input, model);
@@ -563,7 +642,7 @@ impl FootLock {
         let (pivot, mut changed) =
             self.selector
                 .update(input.support, input.support_speed, input.dt);
-        changed |= self.fresh;
+        changed |= self.fresh || std::mem::take(&mut self.reanchor);
         let mut pivot_hold = Vec3::ZERO;
         match pivot {
             Some(pv) => {
@@ -741,6 +820,10 @@ impl FootLock {
             if let Some(toe) = sj.toe {
                 lift_toe_tip(base.skeleton(), model, toe, floor, input.flexion_axis);
             }
+        }
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            let at = |s| self.to_world(base.support_point(model, side, s));
+            self.feet_at[i] = Some([at(Support::Heel), at(Support::Toe)]);
         }
     }
 }

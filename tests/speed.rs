@@ -361,6 +361,53 @@ fn a_stop_s_closing_step_lands_on_the_ball_and_keeps_it_still() {
     );
 }
 
+/// A wish that flips between two directions every frame (a crowd model's direction and an
+/// alternative taking turns; measured in the bottleneck, where two thirds of the pelvis's jolts
+/// over 5 mm were such flips) does not shake the body: the walker goes between them, its
+/// pelvis's ground point moving smoothly, measured from the output joints. (Turned at the full
+/// turn rate towards each wish in turn, the body shimmied about the planted foot: 8-9 mm a frame
+/// per frame.)
+#[test]
+fn a_wish_that_flips_every_frame_does_not_shake_the_body() {
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let e = app
+        .world_mut()
+        .spawn((AgeWalk::from_age(25.0), Transform::default()))
+        .id();
+    app.world_mut()
+        .get_mut::<WalkSteering>(e)
+        .unwrap()
+        .turn_rate = 2.0;
+    let pelvis = shipped().cycle().joints().pelvis;
+    let mut trail = Vec::new();
+    for f in 0..480 {
+        if f >= 120 {
+            let flip = if f % 2 == 0 { 0.3 } else { -0.3 };
+            app.world_mut()
+                .get_mut::<WalkSteering>(e)
+                .unwrap()
+                .desired_heading = Some(flip);
+        }
+        app.update();
+        if f >= 150 {
+            let p = app.world().get::<WalkerPose>(e).unwrap().world.positions[pelvis];
+            trail.push(Vec3::new(p.x, 0.0, p.z));
+        }
+    }
+    let jolt = max_second_difference(&trail);
+    let heading = app.world().get::<Walker>(e).unwrap().heading();
+    println!(
+        "flipping wish: pelvis second difference {:.2} mm, heading {heading:.3}",
+        jolt * 1e3
+    );
+    assert!(heading.abs() < 0.1, "heading {heading}");
+    assert!(
+        jolt <= JUMP_BOUND_M,
+        "pelvis second difference {:.2} mm",
+        jolt * 1e3
+    );
+}
+
 /// A stop asked for late in a swing lets that step land where it was going and closes the
 /// feet with the next step, as people stop: measured from the output joints, the swinging heel
 /// of every such stop (of twelve, from full speed, at different moments of the step) only

@@ -288,6 +288,15 @@ pub(crate) struct ClipKey {
     pub(crate) revision: u32,
 }
 
+/// The wanted heading is followed as its mean direction over this many frames (the mean of
+/// unit vectors; 0.067 s at 60 frames a second). A crowd's wish that flips between two
+/// directions frame by frame (its direction and an alternative taking turns) turned the body
+/// back and forth at the full turn rate, 2 rad/s, every frame: the pelvis shimmied 8-9 mm a
+/// frame per frame about the planted foot (two thirds of the bottleneck's frames over 5 mm).
+/// A first-order low-pass of the wish strong enough to calm it (0.15 s) made the crowd react
+/// late: 8 of 10 bottleneck seeds failed.
+pub(crate) const TURN_WISH_FRAMES: usize = 4;
+
 /// The walking state of an agent, kept by the [`super::AgeWalkPlugin`]'s systems. Read it; the
 /// only field to write is [`Walker::phase`] at spawn (to desynchronise a crowd). Steering goes
 /// through [`WalkSteering`], the agent's place and facing through its [`Transform`].
@@ -377,6 +386,11 @@ pub struct Walker {
     pub(crate) leg_scale: f32,
     /// The swinging foot's progress through its swing last frame (0 in double support).
     pub(crate) swing_seen: f32,
+    /// The last few wanted headings as directions (sin, cos), how many were seen since the
+    /// wish began, and their mean (rad), which the heading follows.
+    pub(crate) wish_recent: [Vec2; TURN_WISH_FRAMES],
+    pub(crate) wish_seen: usize,
+    pub(crate) wish_mean: f32,
     /// The body's size relative to the clip (from [`Stature`]; 1 without one).
     pub(crate) scale: f32,
     /// The scale [`Stature`] asks for, applied by `animate`.
@@ -426,6 +440,9 @@ impl Default for Walker {
             free_speed: 0.0,
             leg_scale: 1.0,
             swing_seen: 0.0,
+            wish_recent: [Vec2::ZERO; TURN_WISH_FRAMES],
+            wish_seen: 0,
+            wish_mean: 0.0,
             scale: 1.0,
             scale_target: 1.0,
             space_offset: Vec3::ZERO,

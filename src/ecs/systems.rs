@@ -13,8 +13,8 @@ use super::asset::BaseClip;
 use super::components::{
     AgeWalk, ClipKey, GaitState, SPEED_FACTOR_RANGE, SPEED_RESPONSE_S, START_SPEED_MPS,
     STOP_SPEED_MPS, Stature, TURN_ON_SPOT_ABOVE_RAD, TURN_ON_SPOT_AFTER_S, TURN_ON_SPOT_CADENCE,
-    TURN_ON_SPOT_WITHIN_RAD, WALK_OFF_ABOVE_RAD, WALK_OFF_WITHIN_RAD, WalkClip, WalkMode,
-    WalkSteering, Walker, WalkerPose,
+    TURN_ON_SPOT_WITHIN_RAD, TURN_WISH_FRAMES, WALK_OFF_ABOVE_RAD, WALK_OFF_WITHIN_RAD, WalkClip,
+    WalkMode, WalkSteering, Walker, WalkerPose,
 };
 use super::plugin::{AgeWalkSettings, ClipLoadStatus, ClipRevisions, SharedClip};
 use crate::age::stature::{SCALE_RANGE, froude_tempo, stature_m};
@@ -233,6 +233,10 @@ fn bound_clip<'a>(clips: &'a Assets<BaseClip>, w: &Walker) -> Option<&'a BaseCli
 /// on its planted foot: in the last part the swinging foot is coming down.
 const TURN_UNTIL_SWING: f32 = 0.93;
 
+/// The heading closes on the wanted one with this time constant (s), at most at the turn rate:
+/// a turn's last few degrees are taken up over a few frames, not all in one.
+const TURN_RESPONSE_S: f32 = 0.05;
+
 /// A wanted turn larger than this (radians, about 140°) keeps the way the body was turning,
 /// even where the other way is now the shorter (see `Walker::turn_sign`).
 const KEEP_TURNING_ABOVE_RAD: f32 = 2.4;
@@ -266,8 +270,28 @@ pub fn advance_phase(
         // Turn on one foot only: in double support the body cannot turn about one planted foot
         // without dragging the other. (Before the first frame the heading comes from the spawn
         // transform, in `animate`.)
+        // The wish is followed as its mean direction over the last `TURN_WISH_FRAMES` frames;
+        // without one it is forgotten.
+        let wish = match steer.desired_heading.filter(|d| d.is_finite()) {
+            Some(d) => {
+                let k = w.wish_seen % TURN_WISH_FRAMES;
+                w.wish_recent[k] = Vec2::new(d.sin(), d.cos());
+                w.wish_seen += 1;
+                let n = w.wish_seen.min(TURN_WISH_FRAMES);
+                let sum: Vec2 = w.wish_recent[..n].iter().copied().sum();
+                // Wishes that cancel out (opposite ways in turn) leave the last mean.
+                if sum.length_squared() > 0.04 * (n * n) as f32 {
+                    w.wish_mean = sum.x.atan2(sum.y);
+                }
+                Some(w.wish_mean)
+            }
+            None => {
+                w.wish_seen = 0;
+                None
+            }
+        };
         if w.started
-            && let Some(desired) = steer.desired_heading
+            && let Some(desired) = wish
         {
             let at = base.generator.deformer.base_phase(&w.prepared, w.phase);
             // In single support, and not while the swinging foot comes down: the turn swings
@@ -296,7 +320,8 @@ pub fn advance_phase(
                     w.turn_sign = turn.signum();
                 }
                 let max = steer.turn_rate.max(0.0) * dt;
-                w.heading = wrap_angle(w.heading + turn.clamp(-max, max));
+                let share = 1.0 - (-dt / TURN_RESPONSE_S).exp();
+                w.heading = wrap_angle(w.heading + (turn * share).clamp(-max, max));
             }
         }
         // The phase accumulates in f64 (an f32 sum drifted 5e-4 cycles an hour in the soak);

@@ -205,7 +205,9 @@ impl GaitState {
 #[reflect(Component, Default, Debug, PartialEq, Clone)]
 pub struct WalkSteering {
     /// Where to face, radians about +Y (0 along +Z); `None` keeps the current heading. The
-    /// heading turns towards it at [`WalkSteering::turn_rate`], on one foot at a time.
+    /// heading turns towards it at up to [`WalkSteering::turn_rate`], on one foot at a time,
+    /// following the mean direction of the last few frames' wishes (a wish that flips between
+    /// two directions every frame is walked between them, not turned back and forth).
     pub desired_heading: Option<f32>,
     /// Fastest turn, radians per second. Default 1 (about 57°/s, a brisk walking turn; the body
     /// turns about the planted foot, so a faster turn kinks the pelvis path at each step).

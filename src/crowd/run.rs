@@ -312,6 +312,40 @@ pub fn overlaps(out: &Outcome) -> Overlaps {
     }
 }
 
+/// How smoothly the agents' ground points move, from the tracks: the second difference of each
+/// track over three frames in a row, `|(p₂ − p₁) − (p₁ − p₀)|` along the ground (the change of
+/// a frame's step; at 60 frames a second a walk's own sway makes about 1 mm, a visible pop or
+/// shimmy 5 mm and more).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jolts {
+    /// Agent-frames whose second difference is over 5 mm, as a share of those measured.
+    pub over_5mm_share: f32,
+    /// The largest second difference (m).
+    pub worst_m: f32,
+}
+
+/// The ground points' second differences ([`Jolts`]); frames with a non-finite point are left
+/// out.
+pub fn jolts(out: &Outcome) -> Jolts {
+    let (mut measured, mut over, mut worst) = (0usize, 0usize, 0.0f32);
+    for track in &out.tracks {
+        for w in track.windows(3) {
+            let d = (w[2] - w[1]) - (w[1] - w[0]);
+            let j = Vec2::new(d.x, d.y).length();
+            if !j.is_finite() {
+                continue;
+            }
+            measured += 1;
+            over += usize::from(j > 5e-3);
+            worst = worst.max(j);
+        }
+    }
+    Jolts {
+        over_5mm_share: over as f32 / measured.max(1) as f32,
+        worst_m: worst,
+    }
+}
+
 /// How the bodies met the walls, from the tracks.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WallContacts {
@@ -580,6 +614,15 @@ pub fn evaluate(scene: &Scene, out: &Outcome) -> Report {
         );
     }
     r.check("nobody crosses a wall", walls.crossings == 0);
+    let smooth = jolts(out);
+    r.figure(
+        "ground-point jolts over 5 mm",
+        format!("{:.2} %", smooth.over_5mm_share * 100.0),
+    );
+    r.figure(
+        "worst ground-point jolt",
+        format!("{:.1} mm", smooth.worst_m * 1000.0),
+    );
     let slide_mm = out.feet.worst_slide_m * 1000.0;
     r.figure(
         "worst planted-foot slide",
@@ -668,5 +711,23 @@ mod tests {
         assert!((o.over_50mm_share - 0.4).abs() < 1e-6, "{o:?}");
         assert!((o.over_100mm_share - 0.2).abs() < 1e-6, "{o:?}");
         assert!((o.deepest_m - 0.15).abs() < 1e-5, "{o:?}");
+    }
+
+    #[test]
+    fn jolts_find_a_pop_in_a_steady_walk() {
+        // One agent standing, the other walking 20 mm a frame along y with one point 8 mm out
+        // of line: the three second differences about it are 8, 16 and 8 mm; the height (z)
+        // does not count.
+        let mut out = two_apart(&[0.5; 10]);
+        out.tracks[1] = (0..10)
+            .map(|k| Vec3::new(0.0, 0.02 * k as f32, 0.3 * k as f32))
+            .collect();
+        out.tracks[1][5].x = 0.008;
+        out.tracks[0][3] = Vec3::NAN;
+        let j = jolts(&out);
+        // Measured: the standing agent's 8 windows less the 3 holding its NaN frame, and the
+        // walker's 8: 13, of which 3 are over 5 mm.
+        assert!((j.worst_m - 0.016).abs() < 1e-6, "{j:?}");
+        assert!((j.over_5mm_share - 3.0 / 13.0).abs() < 1e-6, "{j:?}");
     }
 }

@@ -442,9 +442,13 @@ impl FootLock {
     /// nearly at rest ([`TOE_FIRST_LEG_SWING`]): the ball down to within [`TOE_FIRST_M`] of its
     /// flat height (or under it) and the heel higher above its own by more than that. The ball
     /// is held at the height it came down at. Turns `input`'s supports and heights into the
-    /// ones the lock holds this frame.
-    fn land_toe_first(&mut self, input: &mut LockInput) {
+    /// ones the lock holds this frame (`None`: `input`'s own).
+    fn land_toe_first<'a>(&mut self, input: &LockInput<'a>) -> Option<LockInput<'a>> {
+        if self.feet_at == [None; 2] && self.toe_first == [None; 2] {
+            return None;
+        }
         let base = input.base;
+        let mut out = None::<LockInput<'a>>;
         for (i, side) in Side::BOTH.into_iter().enumerate() {
             let is_pivot = self.selector.current().is_some_and(|p| p.side == side);
             let Some([heel, ball]) = self.feet_at[i].map(|p| p.map(|p| p.y - input.height_bias))
@@ -482,9 +486,11 @@ impl FootLock {
                 }
                 None => continue,
             };
-            input.support[i] = Some(Support::Toe);
-            input.base_heights.support[i][1] = held;
+            let changed = out.get_or_insert(*input);
+            changed.support[i] = Some(Support::Toe);
+            changed.base_heights.support[i][1] = held;
         }
+        out
     }
 
     /// Carries on each foot's pitch onto the floor (from [`pitch_onto_floor`]) once its support
@@ -629,9 +635,14 @@ impl FootLock {
     /// kinematics of the frame's pose); on return it carries the IK holds.
     /// World = `heading · model + offset`.
     pub fn apply(&mut self, input: &LockInput, model: &mut ModelPose) {
-        let mut landing = *input;
-        self.land_toe_first(&mut landing);
-        let input = &landing;
+        let landing;
+        let input = match self.land_toe_first(input) {
+            Some(changed) => {
+                landing = changed;
+                &landing
+            }
+            None => input,
+        };
         let base = input.base;
         self.hold_foot_yaw(input, model);
         self.release_pitch(input, model);
@@ -821,9 +832,16 @@ impl FootLock {
                 lift_toe_tip(base.skeleton(), model, toe, floor, input.flexion_axis);
             }
         }
+        // Kept only where the next frame may need them: legs near rest (twice the landing's
+        // threshold, the factor changing between frames) or a landing on the ball under way.
+        // Walking, the four support points cost 590 instructions an agent-frame (5 %).
         for (i, side) in Side::BOTH.into_iter().enumerate() {
-            let at = |s| self.to_world(base.support_point(model, side, s));
-            self.feet_at[i] = Some([at(Support::Heel), at(Support::Toe)]);
+            self.feet_at[i] = (input.leg_swing < 2.0 * TOE_FIRST_LEG_SWING
+                || self.toe_first[i].is_some())
+            .then(|| {
+                let at = |s| self.to_world(base.support_point(model, side, s));
+                [at(Support::Heel), at(Support::Toe)]
+            });
         }
     }
 }

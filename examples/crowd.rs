@@ -351,11 +351,17 @@ fn scene(
             // About the plaza's centre, or the scenario's (whose own view, from above and in
             // front, is the default there; --eye-level and --close still apply).
             let c = scenario_view.map_or(Vec3::ZERO, |(c, _)| Vec3::new(c.x, 0.0, c.y));
+            // From in front, or the first way round with no wall between (the bottleneck's
+            // eye-level view from in front looked at the back of its side wall).
+            let from = |distance: f32| {
+                let o = clear_offset(&dynamics.walls, Vec2::new(c.x, c.z), distance);
+                Vec3::new(o.x, 0.0, o.y)
+            };
             if args.eye_level {
-                Transform::from_translation(c + Vec3::new(0.0, 1.6, 7.0))
+                Transform::from_translation(c + from(7.0) + Vec3::Y * 1.6)
                     .looking_at(c + Vec3::new(0.0, 1.0, 0.0), Vec3::Y)
             } else if args.close {
-                Transform::from_translation(c + Vec3::new(0.0, 4.0, 9.0))
+                Transform::from_translation(c + from(9.0) + Vec3::Y * 4.0)
                     .looking_at(c + Vec3::new(0.0, 0.5, 0.0), Vec3::Y)
             } else if let Some((_, extent)) = scenario_view {
                 Transform::from_translation(
@@ -373,6 +379,18 @@ fn scene(
         },
         FollowCam::default(),
     ));
+}
+
+/// A ground offset `distance` from `c` from which the line to `c` crosses no wall: the first of
+/// eight ways round, starting in front (+Z); in front if none is clear.
+fn clear_offset(walls: &agewalk::crowd::Walls, c: Vec2, distance: f32) -> Vec2 {
+    (0..8)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::FRAC_PI_4;
+            Vec2::new(a.sin(), a.cos()) * distance
+        })
+        .find(|&o| !walls.crossed(c + o, c))
+        .unwrap_or(Vec2::new(0.0, distance))
 }
 
 /// Following one agent with the camera.

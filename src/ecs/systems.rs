@@ -250,6 +250,8 @@ pub fn advance_phase(
     mut agents: Query<(&mut Walker, &WalkSteering)>,
 ) {
     let dt = time.delta_secs().clamp(0.0, settings.max_step_s);
+    // The share of the wanted turn taken this frame (`TURN_RESPONSE_S`).
+    let turn_share = 1.0 - (-dt / TURN_RESPONSE_S).exp();
     agents.par_iter_mut().for_each(|(mut w, steer)| {
         if w.resolved.is_none() {
             return;
@@ -267,29 +269,10 @@ pub fn advance_phase(
             };
             w.current = blend_params(&w.from, &w.target, w.blend);
         }
+        let wish = follow_wish(&mut w, steer.desired_heading);
         // Turn on one foot only: in double support the body cannot turn about one planted foot
         // without dragging the other. (Before the first frame the heading comes from the spawn
         // transform, in `animate`.)
-        // The wish is followed as its mean direction over the last `TURN_WISH_FRAMES` frames;
-        // without one it is forgotten.
-        let wish = match steer.desired_heading.filter(|d| d.is_finite()) {
-            Some(d) => {
-                let k = w.wish_seen % TURN_WISH_FRAMES;
-                w.wish_recent[k] = Vec2::new(d.sin(), d.cos());
-                w.wish_seen += 1;
-                let n = w.wish_seen.min(TURN_WISH_FRAMES);
-                let sum: Vec2 = w.wish_recent[..n].iter().copied().sum();
-                // Wishes that cancel out (opposite ways in turn) leave the last mean.
-                if sum.length_squared() > 0.04 * (n * n) as f32 {
-                    w.wish_mean = sum.x.atan2(sum.y);
-                }
-                Some(w.wish_mean)
-            }
-            None => {
-                w.wish_seen = 0;
-                None
-            }
-        };
         if w.started
             && let Some(desired) = wish
         {
@@ -320,8 +303,7 @@ pub fn advance_phase(
                     w.turn_sign = turn.signum();
                 }
                 let max = steer.turn_rate.max(0.0) * dt;
-                let share = 1.0 - (-dt / TURN_RESPONSE_S).exp();
-                w.heading = wrap_angle(w.heading + (turn * share).clamp(-max, max));
+                w.heading = wrap_angle(w.heading + (turn * turn_share).clamp(-max, max));
             }
         }
         // The phase accumulates in f64 (an f32 sum drifted 5e-4 cycles an hour in the soak);
@@ -572,6 +554,24 @@ fn swinging_foot(cycle: &GaitCycle, phase: f32) -> Option<Side> {
         [false, true] => Some(Side::Left),
         _ => None,
     }
+}
+
+/// The heading the walker turns towards: the mean direction of the last [`TURN_WISH_FRAMES`]
+/// wishes (`desired`, one a frame); wishes that cancel out (opposite ways in turn) keep the
+/// last mean. Without a wish (or a non-finite one) the past wishes are forgotten.
+fn follow_wish(w: &mut Walker, desired: Option<f32>) -> Option<f32> {
+    let Some(d) = desired.filter(|d| d.is_finite()) else {
+        w.wish_seen = 0;
+        return None;
+    };
+    w.wish_recent[w.wish_seen % TURN_WISH_FRAMES] = Vec2::new(d.sin(), d.cos());
+    w.wish_seen += 1;
+    let n = w.wish_seen.min(TURN_WISH_FRAMES);
+    let sum: Vec2 = w.wish_recent[..n].iter().copied().sum();
+    if sum.length_squared() > 0.04 * (n * n) as f32 {
+        w.wish_mean = sum.x.atan2(sum.y);
+    }
+    Some(w.wish_mean)
 }
 
 /// The legs' swing factor moved towards `stride` while one foot is planted and the other

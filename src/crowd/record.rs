@@ -316,6 +316,7 @@ impl Recording {
                 .map(|(id, (s, p))| (*id, s.clone(), p.clone()))
                 .collect(),
             feet: Default::default(),
+            floor_depth: Default::default(),
             walls: Default::default(),
         };
         write(&self.plugin.dir, &out)

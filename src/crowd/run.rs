@@ -11,7 +11,7 @@ use super::geometry::Walls;
 use super::scenario::{RING_RADII_M, ScenarioKind, Scene};
 use super::{CrowdAgent, CrowdConfig, CrowdDynamics, CrowdPlugin, Goal};
 use crate::age::model::norm_speed;
-use crate::ecs::feet::CrowdPlantCheck;
+use crate::ecs::feet::{CrowdPlantCheck, FloorDepth};
 use crate::ecs::{AgeSpec, AgeWalk, BaseClip, WalkSteering, Walker, WalkerPose};
 use crate::gait::PlantReport;
 use crate::motion::pose::ModelPose;
@@ -71,6 +71,8 @@ pub struct Outcome {
     pub joints: Vec<(u32, Skeleton, Vec<ModelPose>)>,
     /// The independent planted-foot check over every agent.
     pub feet: PlantReport,
+    /// How far the feet went under the floor, over every agent.
+    pub floor_depth: FloorDepth,
     /// The walls.
     pub walls: Walls,
 }
@@ -187,6 +189,7 @@ pub fn run(scene: &Scene, clip: BaseClip, options: &RunOptions) -> Outcome {
         tracks,
         radii,
         joints,
+        floor_depth: feet.floor_depth(),
         feet: feet.finish(),
         walls,
     }
@@ -623,6 +626,19 @@ pub fn evaluate(scene: &Scene, out: &Outcome) -> Report {
         "worst ground-point jolt",
         format!("{:.1} mm", smooth.worst_m * 1000.0),
     );
+    let depth = &out.floor_depth;
+    r.figure(
+        "foot points over 5 mm under their flat height",
+        format!(
+            "{:.2} % (balls {:.2} %)",
+            depth.under_5mm_share() * 100.0,
+            depth.balls_under_5mm as f64 * 100.0 / depth.point_frames.max(1) as f64
+        ),
+    );
+    r.figure(
+        "deepest foot point under its flat height",
+        format!("{:.1} mm", depth.deepest_m * 1000.0),
+    );
     let slide_mm = out.feet.worst_slide_m * 1000.0;
     r.figure(
         "worst planted-foot slide",
@@ -698,6 +714,7 @@ mod tests {
             radii: vec![0.17, 0.2],
             joints: Vec::new(),
             feet: PlantReport::default(),
+            floor_depth: FloorDepth::default(),
             walls: Walls::default(),
         }
     }

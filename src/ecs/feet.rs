@@ -44,9 +44,68 @@ pub fn foot_points(clip: &BaseClip, pose: &WalkerPose, scale: f32) -> [Vec3; FOO
     ]
 }
 
+/// How far the feet go into the floor, measured from the output joints: each foot point
+/// (heel, ball) against its own height when the foot stands flat (the clip's
+/// [`GaitCycle::flat_height`](crate::motion::cycle::GaitCycle::flat_height) above the floor,
+/// at the agent's size). A point under it puts the sole under the floor: the ball joint of a
+/// foot pointing down sinks its forefoot.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FloorDepth {
+    /// Foot points × frames seen (two points per foot, two feet per agent).
+    pub point_frames: u64,
+    /// Of those, points more than 5 mm under their flat height.
+    pub under_5mm: u64,
+    /// Of those, balls (toe joints) more than 5 mm under theirs.
+    pub balls_under_5mm: u64,
+    /// The deepest a point went under its flat height (m; 0 if none did).
+    pub deepest_m: f32,
+}
+
+impl FloorDepth {
+    /// The share of point-frames more than 5 mm under (0 with none seen).
+    pub fn under_5mm_share(&self) -> f64 {
+        if self.point_frames == 0 {
+            0.0
+        } else {
+            self.under_5mm as f64 / self.point_frames as f64
+        }
+    }
+
+    /// Adds one frame's foot points ([`foot_points`]) of an agent of `scale` standing on the
+    /// floor at height `ground`.
+    pub fn observe(
+        &mut self,
+        clip: &BaseClip,
+        points: &[Vec3; FOOT_POINTS],
+        ground: f32,
+        scale: f32,
+    ) {
+        let cycle = clip.cycle();
+        for (k, p) in points.iter().enumerate() {
+            let side = if k < 2 { Side::Left } else { Side::Right };
+            let support = if k.is_multiple_of(2) {
+                Support::Heel
+            } else {
+                Support::Toe
+            };
+            let flat = ground + (cycle.flat_height(side, support) - cycle.ground_y()) * scale;
+            let under = flat - p.y;
+            self.point_frames += 1;
+            if under > 5e-3 {
+                self.under_5mm += 1;
+                self.balls_under_5mm += u64::from(support == Support::Toe);
+            }
+            if under.is_finite() {
+                self.deepest_m = self.deepest_m.max(under);
+            }
+        }
+    }
+}
+
 /// One [`PlantCheck`] per agent, fed from the world each frame.
 pub struct CrowdPlantCheck {
     params: PlantCheckParams,
+    depth: FloorDepth,
     checks: HashMap<Entity, PlantCheck>,
     ignored: bevy::platform::collections::HashSet<Entity>,
     query: Option<QueryState<(Entity, &'static Walker, &'static WalkerPose)>>,
@@ -57,6 +116,7 @@ impl CrowdPlantCheck {
     pub fn new(params: PlantCheckParams) -> CrowdPlantCheck {
         CrowdPlantCheck {
             params,
+            depth: FloorDepth::default(),
             checks: HashMap::default(),
             ignored: Default::default(),
             query: None,
@@ -79,6 +139,8 @@ impl CrowdPlantCheck {
                 continue;
             }
             let points = foot_points(clip, pose, w.scale());
+            self.depth
+                .observe(clip, &points, pose.ground().unwrap_or(0.0), w.scale());
             self.checks
                 .entry(e)
                 .or_insert_with(|| PlantCheck::new(FOOT_POINTS, self.params))
@@ -144,6 +206,11 @@ impl CrowdPlantCheck {
         })
     }
 
+    /// How far the feet went under the floor so far, over every agent and frame watched.
+    pub fn floor_depth(&self) -> FloorDepth {
+        self.depth
+    }
+
     /// Agents watched.
     pub fn agents(&self) -> usize {
         self.checks.len()
@@ -153,5 +220,53 @@ impl CrowdPlantCheck {
 impl Default for CrowdPlantCheck {
     fn default() -> CrowdPlantCheck {
         CrowdPlantCheck::new(PlantCheckParams::default())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A point at its flat height is not under; one 6 mm lower is, and only balls count as
+    /// balls; a foot of twice the size stands twice as high.
+    #[test]
+    fn floor_depth_measures_each_point_against_its_own_flat_height() {
+        let clip = BaseClip::from_file(crate::asset_path(crate::SHIPPED_CLIP)).unwrap();
+        let cycle = clip.cycle();
+        let flat = |k: usize, scale: f32| {
+            let side = if k < 2 { Side::Left } else { Side::Right };
+            let support = if k.is_multiple_of(2) {
+                Support::Heel
+            } else {
+                Support::Toe
+            };
+            Vec3::new(
+                0.0,
+                (cycle.flat_height(side, support) - cycle.ground_y()) * scale,
+                0.0,
+            )
+        };
+        let mut d = FloorDepth::default();
+        d.observe(&clip, &std::array::from_fn(|k| flat(k, 1.0)), 0.0, 1.0);
+        assert_eq!((d.point_frames, d.under_5mm), (4, 0));
+        assert!(d.deepest_m < 1e-6, "{d:?}");
+        // On a floor 1 m up, the left ball 6 mm under, the right heel 4 mm under.
+        let mut points: [Vec3; FOOT_POINTS] = std::array::from_fn(|k| flat(k, 1.0) + Vec3::Y);
+        points[1].y -= 0.006;
+        points[2].y -= 0.004;
+        d.observe(&clip, &points, 1.0, 1.0);
+        assert_eq!((d.point_frames, d.under_5mm, d.balls_under_5mm), (8, 1, 1));
+        assert!((d.deepest_m - 0.006).abs() < 1e-4, "{d:?}");
+        assert!((d.under_5mm_share() - 0.125).abs() < 1e-9);
+        // At twice the size the points at once-size flat heights are under theirs.
+        let mut big = FloorDepth::default();
+        big.observe(&clip, &std::array::from_fn(|k| flat(k, 1.0)), 0.0, 2.0);
+        let highest_flat = (0..FOOT_POINTS).map(|k| flat(k, 1.0).y).fold(0.0, f32::max);
+        assert!(
+            highest_flat > 0.01,
+            "the clip's balls stand 16 and 24 mm up"
+        );
+        assert!((big.deepest_m - highest_flat).abs() < 1e-6, "{big:?}");
+        assert!(big.under_5mm > 0, "{big:?}");
     }
 }

@@ -109,14 +109,26 @@ def measure(bvh, tracks, toes, scale, skip, legs, neck):
             tx, ty = track[k + skip]
             worst_track = max(worst_track, math.hypot(x - tx, z - ty))
     lowest = {t: min(at[(t, False)][1] for at in frames) for t in toes}
-    # Plants from each ball's own path: runs of at least 10 frames within 2 cm of its lowest.
+    # Plants from each ball's own path: runs of at least 10 frames within 2 cm of its lowest
+    # whose median move along the ground is under 1 mm a frame (a swing low over the floor,
+    # a closing step's, moves 10-15 mm a frame within 2 cm of the ball's standing height).
     planted, slides = {t: set() for t in toes}, []
     for t in toes:
         ball = [at[(t, False)] for at in frames]
         for s, e in runs([p[1] - lowest[t] < 0.02 for p in ball], 10):
-            for k in range(s + 3, e - 2):
-                planted[t].add(k)
-                slides.append(math.hypot(ball[k][0] - ball[k - 1][0], ball[k][2] - ball[k - 1][2]))
+            # Trimmed to the frames within 5 mm of the run's lowest: a landing ball comes
+            # down through the window over 6-8 frames, still moving, before it stands.
+            low = min(p[1] for p in ball[s:e])
+            down = [k for k in range(s, e) if ball[k][1] - low <= 0.005]
+            s, e = down[0], down[-1] + 1
+            if e - s < 10:
+                continue
+            inner = range(s + 3, e - 2)
+            moves = [math.hypot(ball[k][0] - ball[k - 1][0], ball[k][2] - ball[k - 1][2]) for k in inner]
+            if sorted(moves)[len(moves) // 2] > 0.001:
+                continue
+            planted[t].update(inner)
+            slides.extend(moves)
     skating, skating_planted = 0, 0
     for k in range(1, len(frames)):
         skates = in_plant = False

@@ -109,6 +109,63 @@ fn a_slowed_walker_shortens_its_steps_and_slows_its_cadence_together() {
     );
 }
 
+/// A walker slowed to a third of its free speed puts its feet down on the floor they stand
+/// on: neither heel nor ball under its height standing flat, measured from the output joints.
+/// Its legs swing at √⅓ of the stride, their angles scaled towards the cycle's mean, whose
+/// ankle points the foot down: held by the heel, the foot sank its ball into the floor (the
+/// lock kept the foot's points only above the floor, under which the clip's balls stand 16 and
+/// 24 mm when flat): 17.9 % of the point-frames over 5 mm, 11 mm deep.
+#[test]
+fn a_slowed_walker_lands_its_feet_on_the_floor_it_stands_on() {
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let e = app
+        .world_mut()
+        .spawn((
+            AgeWalk::from_age(40.0),
+            WalkSteering {
+                speed_factor: 1.0 / 3.0,
+                ..default()
+            },
+            Transform::default(),
+        ))
+        .id();
+    let mut depth = agewalk::ecs::feet::FloorDepth::default();
+    let mut check = agewalk::ecs::feet::CrowdPlantCheck::default();
+    for f in 0..900 {
+        app.update();
+        check.observe(app.world_mut());
+        if f < 120 {
+            continue;
+        }
+        let pose = app.world().get::<WalkerPose>(e).unwrap();
+        let points = agewalk::ecs::feet::foot_points(shipped(), pose, 1.0);
+        depth.observe(shipped(), &points, pose.ground().unwrap_or(0.0), 1.0);
+    }
+    let report = check.finish();
+    println!(
+        "slowed to a third: deepest heel or ball under its flat height {:.1} mm; over 5 mm in {:.2} % of point-frames; {report:?}",
+        depth.deepest_m * 1e3,
+        depth.under_5mm_share() * 100.0
+    );
+    assert_eq!(depth.point_frames, 4 * 780);
+    assert!(
+        depth.under_5mm_share() < 0.01,
+        "{:.2} % of foot points over 5 mm under their flat height",
+        depth.under_5mm_share() * 100.0
+    );
+    assert!(
+        depth.deepest_m < 0.01,
+        "a foot point {:.1} mm under its flat height",
+        depth.deepest_m * 1e3
+    );
+    assert!(report.plants > 10, "{report:?}");
+    assert!(
+        report.worst_slide_m <= SLIDE_BOUND_M,
+        "a planted foot slid {:.3} mm",
+        report.worst_slide_m * 1e3
+    );
+}
+
 /// A headless app with one walker of 70 at the origin.
 fn seventy_year_old() -> (App, Entity) {
     let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
@@ -278,6 +335,30 @@ fn a_stop_from_full_speed_keeps_both_feet_planted_and_in_reach() {
     );
 }
 
+/// A run of frames near the floor is a plant when its point's median move along the floor is
+/// under this (m a frame), as in `docs/measure_bvh_blender.py`: a closing step's ball swings
+/// within 7 mm of its standing height at 14 mm a frame, which a height window alone takes for a
+/// plant once the ball no longer sinks under that height.
+const STILL_MEDIAN_M: f32 = 1e-3;
+
+/// A run of frames near the floor (`points` over `run`) trimmed to the frames within 5 mm of
+/// its lowest, as in `docs/measure_bvh_blender.py`: a landing ball comes down through the
+/// 2 cm window over 6-8 frames, still moving, before it stands.
+fn settled(points: &[Vec3], run: std::ops::Range<usize>) -> std::ops::Range<usize> {
+    let low = points.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    let down = |p: &Vec3| p.y - low <= 0.005;
+    let first = points.iter().position(down).unwrap_or(0);
+    let last = points.iter().rposition(down).unwrap_or(0);
+    run.start + first..run.start + last + 1
+}
+
+/// The median of `v` (0 if empty).
+fn median(v: &[f32]) -> f32 {
+    let mut v = v.to_vec();
+    v.sort_by(f32::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(0.0)
+}
+
 /// The runs of `true` at least `shortest` long, as `start..end`.
 fn runs(flags: &[bool], shortest: usize) -> Vec<std::ops::Range<usize>> {
     let mut out = Vec::new();
@@ -302,7 +383,11 @@ fn runs(flags: &[bool], shortest: usize) -> Vec<std::ops::Range<usize>> {
 /// from the toe joints alone (as `docs/measure_bvh_blender.py` does on the recorded BVH): a
 /// ball is planted over each run of at least 10 frames within 2 cm of its lowest, and moves at
 /// most 0.5 mm along the floor in any frame of it but the first 3 and last 2. Twenty-four
-/// walkers of 30 to 76, each stopped at another moment of the step. (Held by the heel from
+/// walkers of 30 to 76, each stopped at another moment of the step. (Each run is trimmed to
+/// its frames within 5 mm of its lowest, and a run whose ball moves more than 1 mm a frame at
+/// the median is a low swing, not a plant: both since the balls stand at their own flat height
+/// and no longer sink up to 24 mm under it, which put landings and low swings outside the
+/// window.) (Held by the heel from
 /// touch-down, the foot was pitched about the raised heel to keep its ball on the floor, and the
 /// ball slid 0.70 mm in a frame as the heel came down; in rimea7's recordings, in Blender,
 /// 0.64-0.74 mm in 6 of 50 walks.)
@@ -342,11 +427,22 @@ fn a_stop_s_closing_step_lands_on_the_ball_and_keeps_it_still() {
         let lowest = ball.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
         let low: Vec<bool> = ball.iter().map(|p| p.y - lowest < 0.02).collect();
         for run in runs(&low, 10) {
-            for k in run.start + 3..run.end - 2 {
-                let d = ball[k] - ball[k - 1];
-                worst = worst.max(Vec2::new(d.x, d.z).length());
-                planted += 1;
+            let run = settled(&ball[run.clone()], run);
+            if run.len() < 10 {
+                continue;
             }
+            let moves: Vec<f32> = (run.start + 3..run.end - 2)
+                .map(|k| {
+                    let d = ball[k] - ball[k - 1];
+                    Vec2::new(d.x, d.z).length()
+                })
+                .collect();
+            // A swing low over the floor is no plant: a plant's ball is still most of the time.
+            if median(&moves) > STILL_MEDIAN_M {
+                continue;
+            }
+            worst = moves.iter().copied().fold(worst, f32::max);
+            planted += moves.len();
         }
     }
     println!(

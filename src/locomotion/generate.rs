@@ -74,6 +74,22 @@ const TOE_FIRST_END_M: f32 = 2e-4;
 /// often never did before the step rolled on to the ball, and the walker went on tiptoe.
 const TOE_FIRST_LEG_SWING: f32 = 0.1;
 
+/// Over how long (s) from the heel's plant its foot's ball is brought up from the floor to
+/// its own flat height (see [`FootLock::apply`]'s floor pass).
+const BALL_UP_S: f32 = 0.1;
+
+/// How far (m) above its flat height a held heel has risen when a foot whose ball is held up
+/// on its floor rolls on to the ball.
+const HEEL_RISE_M: f32 = 2e-3;
+
+/// How close (m) to its flat height the base pose's ball must be for a foot to roll on to it
+/// early: in early stance the base pose's ball is still coming down.
+const BALL_DOWN_M: f32 = 1e-3;
+
+/// The natural frequency (rad/s) of the spring the body's height follows the ball's hold by
+/// after an early roll.
+const ROLL_SPRING_RAD_S: f32 = 12.0;
+
 /// A hold fading out smoothly: from `start`, leaving at `rate` (per second), to zero with zero
 /// speed after the fade's duration (a cubic Hermite curve), so neither the held point's place
 /// nor its speed jumps when the fade begins or ends.
@@ -265,6 +281,13 @@ pub struct FootLock {
     /// need not put the body where the old one did (a deformed foot's heel and ball are not at
     /// their base pose's heights at once), so the difference fades out over [`HANDOVER_S`].
     settle: Fade,
+    /// Since the last change of pivot, an early roll on to the ball: the body's height follows
+    /// the ball's hold through a spring instead of `settle` (until it has caught up), the
+    /// pivot's foot held on the floor through it.
+    roll_settle: bool,
+    /// That spring's state: the body's height and vertical speed, and the hold's height in the
+    /// last frame (model offset, m and m/s).
+    roll_body: (f32, f32, f32),
     /// The body's height and vertical speed in the last frame.
     last_height: Option<(f32, f32)>,
 
@@ -286,6 +309,19 @@ pub struct FootLock {
     feet_at: [Option<[Vec3; 2]>; 2],
     /// The pivot's landing on its ball ended this frame: it is anchored afresh.
     reanchor: bool,
+    /// Per foot: how long (s) it has been held by its heel.
+    heel_held_s: [f32; 2],
+    /// Per foot: how far (m) under its flat height its ball was when its heel was planted.
+    ball_short: [f32; 2],
+    /// Per foot: held by its heel in the last frame.
+    heel_down: [bool; 2],
+    /// The pivot rolls on to its ball from the next frame: the body's height (model offset)
+    /// that would have held the ball this frame, from which the spring of `roll_body` takes the
+    /// hold's speed in the frame of the switch.
+    roll_raw: Option<f32>,
+    /// Per foot held by its heel: its ball is down on its floor while the heel rises, so the
+    /// foot rolls on to its ball before the base cycle does (see [`FootLock::apply`]).
+    rolled: [bool; 2],
     fresh: bool,
 }
 
@@ -308,6 +344,8 @@ impl FootLock {
             release: [Fade::default(); 2],
             handover: Fade::default(),
             settle: Fade::default(),
+            roll_settle: false,
+            roll_body: (0.0, 0.0, 0.0),
             last_height: None,
 
             yaw: [None; 2],
@@ -320,6 +358,11 @@ impl FootLock {
             toe_first: [None; 2],
             feet_at: [None; 2],
             reanchor: false,
+            heel_held_s: [0.0; 2],
+            ball_short: [0.0; 2],
+            heel_down: [false; 2],
+            roll_raw: None,
+            rolled: [false; 2],
             fresh: true,
         }
     }
@@ -636,14 +679,29 @@ impl FootLock {
     /// World = `heading · model + offset`.
     pub fn apply(&mut self, input: &LockInput, model: &mut ModelPose) {
         let landing;
-        let input = match self.land_toe_first(input) {
+        let mut input = match self.land_toe_first(input) {
             Some(changed) => {
                 landing = changed;
                 &landing
             }
             None => input,
         };
+        let rolling;
+        if self.rolled != [false; 2] {
+            let mut changed = *input;
+            for i in 0..2 {
+                if changed.support[i] == Some(Support::Heel) && self.rolled[i] {
+                    changed.support[i] = Some(Support::Toe);
+                } else {
+                    self.rolled[i] = false;
+                }
+            }
+            rolling = changed;
+            input = &rolling;
+        }
         let base = input.base;
+        let first_frame = self.fresh;
+        let roll_raw = self.roll_raw.take();
         self.hold_foot_yaw(input, model);
         self.release_pitch(input, model);
         if input.stand > 0.0 {
@@ -720,8 +778,39 @@ impl FootLock {
                 if changed && let Some((y, vy)) = self.last_height {
                     // Continue the body's height as it was moving; fade the difference out.
                     self.settle = Fade::new(Vec3::Y * (y + vy * input.dt - raw_y), Vec3::ZERO);
+                    // An early roll on to the ball (see `roll_body`).
+                    self.roll_settle = roll_raw.is_some();
+                    self.roll_body = (y, vy, roll_raw.unwrap_or(raw_y));
                 }
-                self.offset.y = raw_y + self.settle.value(HANDOVER_S).y;
+                let mut settle = self.settle.value(HANDOVER_S).y;
+                if self.roll_settle {
+                    // Rolled early on to the ball: the body's height follows the ball's hold
+                    // through a critically damped spring, from the height and speed it had,
+                    // until the next change of pivot, and the leg takes up the difference (the
+                    // ball stays on the floor). The hold's height moves otherwise than the
+                    // heel's did, and continued at the old speed and faded over, the body's
+                    // height changed its speed by 3.8 mm a frame in a frame (an age change in
+                    // `tests/ecs.rs`); the base cycle's own heel-off comes where they agree.
+                    let (y, vy, raw_before) = self.roll_body;
+                    let v_raw = if input.dt > 0.0 {
+                        (raw_y - raw_before) / input.dt
+                    } else {
+                        0.0
+                    };
+                    let w = ROLL_SPRING_RAD_S;
+                    let a = w * w * (raw_y - y) + 2.0 * w * (v_raw - vy);
+                    let vy = vy + a * input.dt;
+                    let y = y + vy * input.dt;
+                    self.roll_body = (y, vy, raw_y);
+                    settle = y - raw_y;
+                    pivot_hold.y -= settle;
+                    // Caught up (within 0.2 mm and 0.3 mm a frame): the hold's own height.
+                    if settle.abs() < 2e-4 && (vy - v_raw).abs() < 0.02 {
+                        self.roll_settle = false;
+                        self.settle.t = HANDOVER_S;
+                    }
+                }
+                self.offset.y = raw_y + settle;
                 self.settle.t += input.dt;
                 self.handover.t += input.dt;
             }
@@ -814,14 +903,67 @@ impl FootLock {
         // the toe joint, as toes flex when pressed down.
         let floor = base.ground_y() + input.height_bias - self.offset.y;
         for (i, side) in Side::BOTH.into_iter().enumerate() {
+            let heel_plant = input.support[i] == Some(Support::Heel) && !self.heel_down[i];
+            self.heel_down[i] = input.support[i] == Some(Support::Heel);
+            self.heel_held_s[i] = match input.support[i] {
+                Some(Support::Heel) if !heel_plant => self.heel_held_s[i] + input.dt,
+                _ => 0.0,
+            };
             let sj = base.joints().side(side);
             // A foot whose ankle is higher than any of its points reach is clear of the floor.
             if model.positions[sj.ankle].y - base.foot_reach(side) > floor {
                 continue;
             }
+            // A foot held by its heel keeps its ball no lower than its own flat height, not
+            // only above the floor: the clip's balls stand 16 and 24 mm above the floor when
+            // flat, and a foot pitched down by leg angles scaled towards the cycle's mean
+            // (slow steps, the old, a stop's closing step) sank its forefoot into the floor
+            // by up to that much. A ball that came down under that height before the heel's
+            // plant is brought up over the heel's first BALL_UP_S (not snatched up at
+            // touch-down); one still above it stops on it as it comes down.
+            let mut other_floor = floor;
+            let mut ball_up = 0.0;
+            if input.support[i] == Some(Support::Heel) {
+                let flat =
+                    floor + (base.flat_height(side, Support::Toe) - base.ground_y()).max(0.0);
+                if heel_plant {
+                    // Nothing to come up from on the lock's first frame: it starts on its floor.
+                    let ball = base.support_point(model, side, Support::Toe).y;
+                    self.ball_short[i] = if first_frame {
+                        0.0
+                    } else {
+                        (flat - ball).max(0.0)
+                    };
+                }
+                ball_up = smooth_unit(self.heel_held_s[i] / BALL_UP_S);
+                other_floor = flat - self.ball_short[i] * (1.0 - ball_up);
+            }
             if let Some(s) = input.support[i] {
-                let theta = pitch_onto_floor(base, model, side, s, floor, input.flexion_axis);
+                let theta = pitch_onto_floor(base, model, side, s, other_floor, input.flexion_axis);
                 self.pitch[i].0 += theta;
+                // The ball, held up on its floor at full weight while the heel held above its
+                // own flat height rises (late stance): the foot turns about its ball from the
+                // next frame on, as a foot rolls, instead of at the base cycle's heel-off
+                // (pitched about the rising heel, the ball was drawn back along the floor,
+                // 0.2-0.8 mm a frame, and the hand-over at heel-off moved it 0.7-1.0 mm).
+                if s == Support::Heel && ball_up >= 1.0 && theta != 0.0 {
+                    let heel_up = input.support_height(side, Support::Heel)
+                        - base.flat_height(side, Support::Heel);
+                    // The base pose's ball down on the floor too (not still coming down).
+                    let ball_down = input.support_height(side, Support::Toe)
+                        - base.flat_height(side, Support::Toe)
+                        < BALL_DOWN_M;
+                    if ball_down && heel_up > HEEL_RISE_M && !self.rolled[i] {
+                        self.rolled[i] = true;
+                        // The body's height were the ball the pivot now (see `roll_raw`).
+                        if pivot.is_some_and(|p| p.side == side) {
+                            let ball = base.support_point(model, side, Support::Toe).y;
+                            self.roll_raw = Some(
+                                input.support_height(side, Support::Toe) + input.height_bias - ball,
+                            );
+                        }
+                    }
+                }
             }
             let low = foot_low_point(base, model, side);
             if low < floor - 1e-5 {
@@ -958,6 +1100,12 @@ fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose) {
             Quat::from_axis_angle(axis, turn),
         );
     }
+}
+
+/// A smoothstep of `x` clamped to 0–1.
+fn smooth_unit(x: f32) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
 }
 
 /// `x` clamped to 0–1, or `fallback` if it is not finite.

@@ -61,7 +61,8 @@ fn heels(app: &App, e: Entity) -> [Vec3; 2] {
     [p[0], p[2]]
 }
 
-fn walk_at(factor: f32) -> (f32, f32, f32, f32) {
+/// A headless app with one walker of 40 at the origin, held at `factor` of its free speed.
+fn forty_year_old_at(factor: f32) -> (App, Entity) {
     let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
     let e = app
         .world_mut()
@@ -74,6 +75,11 @@ fn walk_at(factor: f32) -> (f32, f32, f32, f32) {
             Transform::default(),
         ))
         .id();
+    (app, e)
+}
+
+fn walk_at(factor: f32) -> (f32, f32, f32, f32) {
+    let (mut app, e) = forty_year_old_at(factor);
     let mut steps = Steps::default();
     for f in 0..900 {
         app.update();
@@ -117,18 +123,7 @@ fn a_slowed_walker_shortens_its_steps_and_slows_its_cadence_together() {
 /// 24 mm when flat): 17.9 % of the point-frames over 5 mm, 11 mm deep.
 #[test]
 fn a_slowed_walker_lands_its_feet_on_the_floor_it_stands_on() {
-    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
-    let e = app
-        .world_mut()
-        .spawn((
-            AgeWalk::from_age(40.0),
-            WalkSteering {
-                speed_factor: 1.0 / 3.0,
-                ..default()
-            },
-            Transform::default(),
-        ))
-        .id();
+    let (mut app, e) = forty_year_old_at(1.0 / 3.0);
     let mut depth = agewalk::ecs::feet::FloorDepth::default();
     let mut check = agewalk::ecs::feet::CrowdPlantCheck::default();
     for f in 0..900 {

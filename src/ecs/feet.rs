@@ -17,6 +17,14 @@ use crate::motion::contact::Support;
 /// The four points watched per agent: left heel, left ball, right heel, right ball.
 pub const FOOT_POINTS: usize = 4;
 
+/// Which foot and point each of the [`FOOT_POINTS`] is, in order.
+pub const FOOT_POINT_ROLES: [(Side, Support); FOOT_POINTS] = [
+    (Side::Left, Support::Heel),
+    (Side::Left, Support::Toe),
+    (Side::Right, Support::Heel),
+    (Side::Right, Support::Toe),
+];
+
 /// The foot points of a pose of `clip`'s skeleton, its body `scale` times the clip's size
 /// ([`Walker::scale`]): left heel, left ball, right heel, right ball.
 pub fn foot_points(clip: &BaseClip, pose: &WalkerPose, scale: f32) -> [Vec3; FOOT_POINTS] {
@@ -36,12 +44,7 @@ pub fn foot_points(clip: &BaseClip, pose: &WalkerPose, scale: f32) -> [Vec3; FOO
             }
         }
     };
-    [
-        point(Side::Left, Support::Heel),
-        point(Side::Left, Support::Toe),
-        point(Side::Right, Support::Heel),
-        point(Side::Right, Support::Toe),
-    ]
+    FOOT_POINT_ROLES.map(|(side, support)| point(side, support))
 }
 
 /// How far the feet go into the floor, measured from the output joints: each foot point
@@ -81,14 +84,8 @@ impl FloorDepth {
         scale: f32,
     ) {
         let cycle = clip.cycle();
-        for (k, p) in points.iter().enumerate() {
-            let side = if k < 2 { Side::Left } else { Side::Right };
-            let support = if k.is_multiple_of(2) {
-                Support::Heel
-            } else {
-                Support::Toe
-            };
-            let flat = ground + (cycle.flat_height(side, support) - cycle.ground_y()) * scale;
+        for (p, &(side, support)) in points.iter().zip(&FOOT_POINT_ROLES) {
+            let flat = ground + cycle.flat_above_floor(side, support) * scale;
             let under = flat - p.y;
             self.point_frames += 1;
             if under > 5e-3 {
@@ -234,17 +231,8 @@ mod tests {
         let clip = BaseClip::from_file(crate::asset_path(crate::SHIPPED_CLIP)).unwrap();
         let cycle = clip.cycle();
         let flat = |k: usize, scale: f32| {
-            let side = if k < 2 { Side::Left } else { Side::Right };
-            let support = if k.is_multiple_of(2) {
-                Support::Heel
-            } else {
-                Support::Toe
-            };
-            Vec3::new(
-                0.0,
-                (cycle.flat_height(side, support) - cycle.ground_y()) * scale,
-                0.0,
-            )
+            let (side, support) = FOOT_POINT_ROLES[k];
+            Vec3::Y * (cycle.flat_above_floor(side, support) * scale)
         };
         let mut d = FloorDepth::default();
         d.observe(&clip, &std::array::from_fn(|k| flat(k, 1.0)), 0.0, 1.0);

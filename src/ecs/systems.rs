@@ -19,7 +19,7 @@ use super::components::{
 use super::plugin::{AgeWalkSettings, ClipLoadStatus, ClipRevisions, SharedClip};
 use crate::age::stature::{SCALE_RANGE, froude_tempo, stature_m};
 use crate::age::{AgeParams, JointSet, LANES, LaneScratch, ModelScratch, PostureType};
-use crate::locomotion::{FootLock, LockInput};
+use crate::locomotion::{FootLock, LockInput, smoothstep};
 use crate::motion::ModelPose;
 use crate::motion::contact::Support;
 use crate::motion::cycle::GaitCycle;
@@ -27,11 +27,6 @@ use crate::motion::roles::Side;
 
 fn lerp(a: f32, b: f32, t: f32) -> f32 {
     a + (b - a) * t
-}
-
-fn smoothstep(t: f32) -> f32 {
-    let t = t.clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
 }
 
 /// The parameters part-way (`t` in 0..1) from `a` to `b`, eased (smoothstep) so that nothing

@@ -3,7 +3,7 @@
 
 use glam::{Quat, Vec3};
 
-use super::{PivotSelector, wrap_angle};
+use super::{PivotSelector, smoothstep, wrap_angle};
 use crate::age::{AgeParams, Deformer, JointSet, ModelScratch, PreparedDeform};
 use crate::motion::clip::Clip;
 use crate::motion::contact::Support;
@@ -283,11 +283,9 @@ pub struct FootLock {
     settle: Fade,
     /// Since the last change of pivot, an early roll on to the ball: the body's height follows
     /// the ball's hold through a spring instead of `settle` (until it has caught up), the
-    /// pivot's foot held on the floor through it.
-    roll_settle: bool,
-    /// That spring's state: the body's height and vertical speed, and the hold's height in the
-    /// last frame (model offset, m and m/s).
-    roll_body: (f32, f32, f32),
+    /// pivot's foot held on the floor through it. The spring's state: the body's height and
+    /// vertical speed, and the hold's height in the last frame (model offset, m and m/s).
+    roll_body: Option<(f32, f32, f32)>,
     /// The body's height and vertical speed in the last frame.
     last_height: Option<(f32, f32)>,
 
@@ -309,12 +307,10 @@ pub struct FootLock {
     feet_at: [Option<[Vec3; 2]>; 2],
     /// The pivot's landing on its ball ended this frame: it is anchored afresh.
     reanchor: bool,
-    /// Per foot: how long (s) it has been held by its heel.
-    heel_held_s: [f32; 2],
+    /// Per foot held by its heel: for how long (s) so far (0 in the frame of its plant).
+    heel_held_s: [Option<f32>; 2],
     /// Per foot: how far (m) under its flat height its ball was when its heel was planted.
     ball_short: [f32; 2],
-    /// Per foot: held by its heel in the last frame.
-    heel_down: [bool; 2],
     /// The pivot rolls on to its ball from the next frame: the body's height (model offset)
     /// that would have held the ball this frame, from which the spring of `roll_body` takes the
     /// hold's speed in the frame of the switch.
@@ -344,8 +340,7 @@ impl FootLock {
             release: [Fade::default(); 2],
             handover: Fade::default(),
             settle: Fade::default(),
-            roll_settle: false,
-            roll_body: (0.0, 0.0, 0.0),
+            roll_body: None,
             last_height: None,
 
             yaw: [None; 2],
@@ -358,9 +353,8 @@ impl FootLock {
             toe_first: [None; 2],
             feet_at: [None; 2],
             reanchor: false,
-            heel_held_s: [0.0; 2],
+            heel_held_s: [None; 2],
             ball_short: [0.0; 2],
-            heel_down: [false; 2],
             roll_raw: None,
             rolled: [false; 2],
             fresh: true,
@@ -779,11 +773,10 @@ impl FootLock {
                     // Continue the body's height as it was moving; fade the difference out.
                     self.settle = Fade::new(Vec3::Y * (y + vy * input.dt - raw_y), Vec3::ZERO);
                     // An early roll on to the ball (see `roll_body`).
-                    self.roll_settle = roll_raw.is_some();
-                    self.roll_body = (y, vy, roll_raw.unwrap_or(raw_y));
+                    self.roll_body = roll_raw.map(|r| (y, vy, r));
                 }
                 let mut settle = self.settle.value(HANDOVER_S).y;
-                if self.roll_settle {
+                if let Some((y, vy, raw_before)) = self.roll_body {
                     // Rolled early on to the ball: the body's height follows the ball's hold
                     // through a critically damped spring, from the height and speed it had,
                     // until the next change of pivot, and the leg takes up the difference (the
@@ -791,7 +784,6 @@ impl FootLock {
                     // heel's did, and continued at the old speed and faded over, the body's
                     // height changed its speed by 3.8 mm a frame in a frame (an age change in
                     // `tests/ecs.rs`); the base cycle's own heel-off comes where they agree.
-                    let (y, vy, raw_before) = self.roll_body;
                     let v_raw = if input.dt > 0.0 {
                         (raw_y - raw_before) / input.dt
                     } else {
@@ -801,12 +793,12 @@ impl FootLock {
                     let a = w * w * (raw_y - y) + 2.0 * w * (v_raw - vy);
                     let vy = vy + a * input.dt;
                     let y = y + vy * input.dt;
-                    self.roll_body = (y, vy, raw_y);
+                    self.roll_body = Some((y, vy, raw_y));
                     settle = y - raw_y;
                     pivot_hold.y -= settle;
                     // Caught up (within 0.2 mm and 0.3 mm a frame): the hold's own height.
                     if settle.abs() < 2e-4 && (vy - v_raw).abs() < 0.02 {
-                        self.roll_settle = false;
+                        self.roll_body = None;
                         self.settle.t = HANDOVER_S;
                     }
                 }
@@ -903,12 +895,9 @@ impl FootLock {
         // the toe joint, as toes flex when pressed down.
         let floor = base.ground_y() + input.height_bias - self.offset.y;
         for (i, side) in Side::BOTH.into_iter().enumerate() {
-            let heel_plant = input.support[i] == Some(Support::Heel) && !self.heel_down[i];
-            self.heel_down[i] = input.support[i] == Some(Support::Heel);
-            self.heel_held_s[i] = match input.support[i] {
-                Some(Support::Heel) if !heel_plant => self.heel_held_s[i] + input.dt,
-                _ => 0.0,
-            };
+            let held_before = self.heel_held_s[i];
+            self.heel_held_s[i] = (input.support[i] == Some(Support::Heel))
+                .then(|| held_before.map_or(0.0, |t| t + input.dt));
             let sj = base.joints().side(side);
             // A foot whose ankle is higher than any of its points reach is clear of the floor.
             if model.positions[sj.ankle].y - base.foot_reach(side) > floor {
@@ -923,10 +912,9 @@ impl FootLock {
             // touch-down); one still above it stops on it as it comes down.
             let mut other_floor = floor;
             let mut ball_up = 0.0;
-            if input.support[i] == Some(Support::Heel) {
-                let flat =
-                    floor + (base.flat_height(side, Support::Toe) - base.ground_y()).max(0.0);
-                if heel_plant {
+            if let Some(held_s) = self.heel_held_s[i] {
+                let flat = floor + base.flat_above_floor(side, Support::Toe).max(0.0);
+                if held_before.is_none() {
                     // Nothing to come up from on the lock's first frame: it starts on its floor.
                     let ball = base.support_point(model, side, Support::Toe).y;
                     self.ball_short[i] = if first_frame {
@@ -935,7 +923,7 @@ impl FootLock {
                         (flat - ball).max(0.0)
                     };
                 }
-                ball_up = smooth_unit(self.heel_held_s[i] / BALL_UP_S);
+                ball_up = smoothstep(held_s / BALL_UP_S);
                 other_floor = flat - self.ball_short[i] * (1.0 - ball_up);
             }
             if let Some(s) = input.support[i] {
@@ -1102,12 +1090,6 @@ fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose) {
     }
 }
 
-/// A smoothstep of `x` clamped to 0–1.
-fn smooth_unit(x: f32) -> f32 {
-    let x = x.clamp(0.0, 1.0);
-    x * x * (3.0 - 2.0 * x)
-}
-
 /// `x` clamped to 0–1, or `fallback` if it is not finite.
 fn unit_or(x: f32, fallback: f32) -> f32 {
     if x.is_finite() {
@@ -1120,8 +1102,7 @@ fn unit_or(x: f32, fallback: f32) -> f32 {
 /// How far a swing at `progress` (0 to 1, `None` when not swinging) is into its landing begun
 /// at `from`: 0 until then, 1 at touch-down, along a smoothstep.
 fn landing_ramp(progress: Option<f32>, from: f32) -> f32 {
-    let x = progress.map_or(0.0, |p| ((p - from) / (1.0 - from)).clamp(0.0, 1.0));
-    x * x * (3.0 - 2.0 * x)
+    smoothstep(progress.map_or(0.0, |p| (p - from) / (1.0 - from)))
 }
 
 /// The support a swinging foot lands on: the one its stance begins with in the base cycle

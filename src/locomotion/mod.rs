@@ -29,6 +29,12 @@ pub(crate) fn wrap_angle(a: f32) -> f32 {
     crate::motion::cycle::rem_period(a + PI, TAU) - PI
 }
 
+/// A smoothstep of `t` clamped to 0–1: 0 and 1 at the ends, with zero slope there.
+pub(crate) fn smoothstep(t: f32) -> f32 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
 /// In double support the other foot takes the body over when its support point moves slower
 /// than this fraction of the pivot's (in the source capture).
 pub const SWITCH_RATIO: f32 = 0.7;

@@ -442,6 +442,13 @@ impl GaitCycle {
         self.flat_heights[side_index(side)][usize::from(support == Support::Toe)]
     }
 
+    /// The same above the floor ([`Self::ground_y`]): how high the point stands when the foot
+    /// is flat on the ground (m).
+    #[inline]
+    pub fn flat_above_floor(&self, side: Side, support: Support) -> f32 {
+        self.flat_height(side, support) - self.ground_y
+    }
+
     /// The skeleton (metres).
     pub fn skeleton(&self) -> &Skeleton {
         &self.skeleton

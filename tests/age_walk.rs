@@ -620,3 +620,82 @@ fn runtime_deformation_matches_the_reference() {
     assert!(worst_p < 2e-3, "positions differ by {worst_p} m");
     assert!(worst_r < 5e-3, "rotations differ by {worst_r} rad");
 }
+
+#[test]
+fn legs_brought_to_rest_stand_with_their_feet_flat() {
+    // The walker's motion scale at 0 (legs at rest: a stop, a turn on the spot) puts each
+    // foot's heel and ball level as they stand when the foot is flat on the ground, for any
+    // age and posture and at any phase; the cycle's mean ankle (what the other leg joints rest
+    // at) points the foot down about 15 degrees, ball 3-4 cm under that.
+    use agewalk::age::{JointSet, ModelScratch, PreparedDeform};
+    use agewalk::motion::contact::Support;
+    let g = generator();
+    let (base, d) = (&g.base, &g.deformer);
+    let (mut prepared, mut ms, mut model) = (
+        PreparedDeform::default(),
+        ModelScratch::default(),
+        ModelPose::default(),
+    );
+    let drop = |model: &ModelPose, side: Side| {
+        let heel = base.support_point(model, side, Support::Heel);
+        let ball = base.support_point(model, side, Support::Toe);
+        let flat = base.flat_height(side, Support::Toe) - base.flat_height(side, Support::Heel);
+        // How far the ball is under where a flat foot has it (m).
+        flat - (ball.y - heel.y)
+    };
+    let mut worst = 0.0f32;
+    let postures = [
+        None,
+        Some(PostureType::Extended),
+        Some(PostureType::SShaped),
+        Some(PostureType::Flexed),
+        Some(PostureType::HandOnKnee),
+    ];
+    for (case, posture) in postures.into_iter().enumerate() {
+        let params = AgeParams {
+            posture,
+            curvature: 1.0,
+            stride_reduction: 0.2 * case as f32,
+            ..AgeParams::default()
+        };
+        d.prepare(&params, &mut prepared);
+        for k in 0..10 {
+            let phase = k as f32 / 10.0;
+            prepared.set_motion_scale(0.0, 0.0);
+            d.deform_model(base, phase, &prepared, JointSet::All, &mut ms, &mut model);
+            for side in Side::BOTH {
+                worst = worst.max(drop(&model, side).abs());
+            }
+        }
+    }
+    assert!(
+        worst < 2e-3,
+        "a foot at rest {:.1} mm off flat",
+        worst * 1e3
+    );
+    // Walking (motion scale 1) the ankles swing as before: at mid-stance of the unscaled
+    // walk the foot is not held flat by this.
+    let params = AgeParams {
+        stride_reduction: 0.5,
+        ..AgeParams::default()
+    };
+    d.prepare(&params, &mut prepared);
+    prepared.set_motion_scale(1.0, 1.0);
+    let mut at_rest_by_age = 0.0f32;
+    for k in 0..10 {
+        d.deform_model(
+            base,
+            k as f32 / 10.0,
+            &prepared,
+            JointSet::All,
+            &mut ms,
+            &mut model,
+        );
+        at_rest_by_age = at_rest_by_age.max(drop(&model, Side::Left));
+    }
+    assert!(
+        at_rest_by_age > 0.01,
+        "a stride halved by age no longer pitches the foot about the mean ({:.1} mm)",
+        at_rest_by_age * 1e3
+    );
+}

@@ -667,9 +667,16 @@ fn a_standing_walker_turns_on_the_spot_by_stepping() {
     // The largest fall of a foot point (heels and balls) in one frame onto the floor (ending
     // within 6 mm of it), from the output joints.
     let (mut feet_before, mut landing_drop) = (None::<[Vec3; 4]>, 0.0f32);
+    // How far its heels and balls go under their flat heights while it turns (legs at rest:
+    // before their ankles rested flat, the feet pointed down and landed ball first, the ball
+    // up to 24 mm under its floor).
+    let mut depth = agewalk::ecs::feet::FloorDepth::default();
     let (report, states, trail, app, e) = stand_then(900, |app, e, standing| {
         let pose = app.world().get::<WalkerPose>(e).unwrap();
         let points = agewalk::ecs::feet::foot_points(shipped(), pose, 1.0);
+        if standing >= 30 {
+            depth.observe(shipped(), &points, pose.ground().unwrap_or(0.0), 1.0);
+        }
         if let (Some(before), true) = (feet_before, standing >= 30) {
             for (b, p) in before.iter().zip(&points) {
                 if p.y < 0.006 {
@@ -745,6 +752,17 @@ fn a_standing_walker_turns_on_the_spot_by_stepping() {
     println!(
         "largest landing drop in a frame: {:.1} mm",
         landing_drop * 1e3
+    );
+    println!(
+        "turning: deepest heel or ball under its flat height {:.1} mm, over 5 mm in {:.2} % of point-frames",
+        depth.deepest_m * 1e3,
+        depth.under_5mm_share() * 100.0
+    );
+    assert!(depth.point_frames > 1000);
+    assert!(
+        depth.deepest_m < 0.005,
+        "a foot point {:.1} mm under its flat height",
+        depth.deepest_m * 1e3
     );
     assert!(
         landing_drop < 0.02,

@@ -101,6 +101,9 @@ impl TravelJoint {
 pub(super) struct JointStep {
     /// The scaling reference (mean local rotation).
     pub(super) reference: Quat,
+    /// Where the walker's motion scale ([`PreparedDeform::set_motion_scale`]) brings the
+    /// joint at rest: the reference, but for the ankles (see [`Scaling::Ankle`]).
+    pub(super) rest: Quat,
     /// The constant local translation (the first frame's).
     pub(super) offset: Vec3A,
     pub(super) joint: u32,
@@ -123,6 +126,12 @@ pub(super) enum Scaling {
     Keep,
     Leg,
     Arm,
+    /// An ankle: its swing scaled towards the mean by the age's stride reduction, like the
+    /// other leg joints, then by the walker's motion scale towards a rest with the foot flat
+    /// ([`JointStep::rest`]): the cycle's mean ankle points the foot down about 15°, so legs
+    /// brought to rest (a stop, a turn on the spot, slow steps) stood on tiptoe and landed
+    /// ball first, the ball under its floor.
+    Ankle,
 }
 
 /// The first pitch group of the spine joints.
@@ -384,6 +393,14 @@ impl Deformer {
         for &j in &leg_joints {
             scaling[j] = Scaling::Leg;
         }
+        let mut rest = reference.clone();
+        for side in Side::BOTH {
+            let ankle = joints.side(side).ankle;
+            if let Some(q) = flat_ankle(base, &m, &reference, side, flexion_axis) {
+                rest[ankle] = q;
+                scaling[ankle] = Scaling::Ankle;
+            }
+        }
         for &j in &arm_joints {
             scaling[j] = Scaling::Arm;
         }
@@ -406,6 +423,7 @@ impl Deformer {
                         .position(|t| t.joint == j)
                         .map_or(0, |k| k as u8 + 1),
                     reference: reference[j],
+                    rest: rest[j],
                     offset: base.translations(0)[j].into(),
                     joint: j as u32,
                     parent: parents[j].map_or(NO_PARENT, |p| p as u32),
@@ -589,6 +607,14 @@ impl Deformer {
             match s.scaling {
                 Scaling::Leg if keep_leg != 1.0 => q = fast_slerp(s.reference, q, keep_leg),
                 Scaling::Arm if keep_arm != 1.0 => q = fast_slerp(s.reference, q, keep_arm),
+                Scaling::Ankle => {
+                    if prepared.keep_leg != 1.0 {
+                        q = fast_slerp(s.reference, q, prepared.keep_leg);
+                    }
+                    if prepared.motion_scale.0 != 1.0 {
+                        q = fast_slerp(s.rest, q, prepared.motion_scale.0);
+                    }
+                }
                 _ => {}
             }
             let mut t = if s.animated {
@@ -750,6 +776,34 @@ impl Deformer {
             }
         }
     }
+}
+
+/// The local rotation of `side`'s ankle with the legs at rest and the foot flat: the mean
+/// pose's ankle (`mean`, its model pose; `reference`, its local rotations) turned about the
+/// flexion axis until the foot's heel and ball stand as they do when it is flat on the ground
+/// (their [`GaitCycle::flat_height`]s). `None` where no turn of under 45° does it.
+fn flat_ankle(
+    base: &GaitCycle,
+    mean: &ModelPose,
+    reference: &[Quat],
+    side: Side,
+    axis: Vec3,
+) -> Option<Quat> {
+    use crate::motion::contact::Support;
+    let ankle = base.joints().side(side).ankle;
+    let heel = base.support_point(mean, side, Support::Heel);
+    let ball = base.support_point(mean, side, Support::Toe);
+    let want = base.flat_height(side, Support::Toe) - base.flat_height(side, Support::Heel);
+    let theta = crate::motion::ik::turn_to_height(ball - heel, axis, want)?;
+    if !theta.is_finite() || theta.abs() > std::f32::consts::FRAC_PI_4 {
+        return None;
+    }
+    let parent = base
+        .skeleton()
+        .parent(ankle)
+        .map_or(Quat::IDENTITY, |p| mean.rotations[p]);
+    let turn = Quat::from_axis_angle(axis.normalize_or(Vec3::X), theta);
+    Some((parent.inverse() * turn * parent * reference[ankle]).normalize())
 }
 
 /// The pitch group of each joint, assigned like [`Deformer::deform`] assigns pitches: the named

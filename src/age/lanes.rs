@@ -331,6 +331,10 @@ impl Deformer {
         let keep_leg = Vec4::from_array(prepared.map(|p| p.keep_leg * p.motion_scale.0));
         let keep_arm = Vec4::from_array(prepared.map(|p| p.keep_arm * p.motion_scale.1));
         let leg_unscaled = keep_leg.cmpeq(Vec4::ONE);
+        let keep_age = Vec4::from_array(prepared.map(|p| p.keep_leg));
+        let keep_motion = Vec4::from_array(prepared.map(|p| p.motion_scale.0));
+        let (age_unscaled, motion_unscaled) =
+            (keep_age.cmpeq(Vec4::ONE), keep_motion.cmpeq(Vec4::ONE));
         let arm_unscaled = keep_arm.cmpeq(Vec4::ONE);
         for (s, (reference, offset)) in steps.iter().zip(&scratch.constants) {
             let j = s.joint as usize;
@@ -340,6 +344,21 @@ impl Deformer {
             let scaled = match s.scaling {
                 Scaling::Leg => Some((keep_leg, leg_unscaled)),
                 Scaling::Arm => Some((keep_arm, arm_unscaled)),
+                Scaling::Ankle => {
+                    // Towards the mean by the age, then towards the flat rest by the motion.
+                    if !age_unscaled.all() {
+                        q = QuatX4::select(age_unscaled, &q, &fast_slerp(reference, &q, keep_age));
+                    }
+                    if !motion_unscaled.all() {
+                        let rest = QuatX4::gather([s.rest; LANES]);
+                        q = QuatX4::select(
+                            motion_unscaled,
+                            &q,
+                            &fast_slerp(&rest, &q, keep_motion),
+                        );
+                    }
+                    None
+                }
                 Scaling::Keep => None,
             };
             if let Some((keep, unscaled)) = scaled

@@ -386,6 +386,11 @@ pub struct Walker {
     /// follows the stride asked for only while one foot is planted and the other swings (in
     /// double support a change would pull the planted feet apart or together).
     pub(crate) leg_scale: f32,
+    /// How much [`Walker::leg_scale`] changed in the last frame: a swing that lands at its
+    /// stride after a change of gait state (see `Walker::swing_landed`) lets that change die
+    /// away over `LEG_COAST_S` instead of stopping it in one frame (that jolted the body
+    /// forwards 2.4 mm a frame per frame at a stop).
+    pub(crate) leg_rate: f32,
     /// The swinging foot's progress through its swing last frame (0 in double support).
     pub(crate) swing_seen: f32,
     /// The last few wanted headings as directions (sin, cos), how many were seen since the
@@ -441,6 +446,7 @@ impl Default for Walker {
             flat_feet: 0.0,
             free_speed: 0.0,
             leg_scale: 1.0,
+            leg_rate: 0.0,
             swing_seen: 0.0,
             wish_recent: [Vec2::ZERO; TURN_WISH_FRAMES],
             wish_seen: 0,

@@ -524,6 +524,10 @@ fn follow_speed(w: &mut Walker, steer: &WalkSteering, dt: f32, cycle: &GaitCycle
     })
 }
 
+/// The time constant (s) over which the legs' scaling coasts to a stop when a swing is let
+/// land at the stride it has (see `Walker::leg_rate`).
+const LEG_COAST_S: f32 = 0.015;
+
 /// A stop asked for later than this in a swing (its progress, 0 to 1) lets that swing land at
 /// its stride (see `Walker::swing_landed`): a stop closes the feet over the next step.
 const CLOSE_STEP_BEFORE_SWING: f32 = 0.5;
@@ -943,16 +947,21 @@ fn animate_group(
         // A slower wanted speed shortens the steps (the stride scales with the square root of
         // the speed factor), taken up while a foot swings; standing brings the arms to rest.
         let mut stride = w.gait_factor.sqrt() * (1.0 - smoothstep(w.stand_blend));
-        match w.gait {
-            // A stop asked for or called off late in a swing: that step lands at the stride it
-            // has.
-            GaitState::Stopping | GaitState::Starting if !w.swing_landed => stride = w.leg_scale,
-            GaitState::Starting if !w.first_step_landed => {
+        // A stop asked for or called off late in a swing: that step lands at the stride it
+        // has, the legs' scaling coasting to a stop rather than stopping in a frame.
+        let coast = matches!(w.gait, GaitState::Stopping | GaitState::Starting) && !w.swing_landed;
+        if coast {
+            w.leg_rate *= (-w.time_step / LEG_COAST_S).exp();
+            w.leg_scale = (w.leg_scale + w.leg_rate).max(0.0);
+            stride = w.leg_scale;
+        } else {
+            if w.gait == GaitState::Starting && !w.first_step_landed {
                 stride = stride.min(FIRST_STEP_STRIDE);
             }
-            _ => {}
+            let before = w.leg_scale;
+            follow_stride(w, cycle, at, stride);
+            w.leg_rate = w.leg_scale - before;
         }
-        follow_stride(w, cycle, at, stride);
         w.prepared.set_motion_scale(w.leg_scale, stride);
     }
     // The spare lanes repeat the last agent; their poses are not used.

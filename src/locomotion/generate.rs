@@ -8,7 +8,7 @@ use crate::age::{AgeParams, Deformer, JointSet, ModelScratch, PreparedDeform};
 use crate::motion::clip::Clip;
 use crate::motion::contact::Support;
 use crate::motion::cycle::{BaseHeights, GaitCycle, add_travel, travel_carrier};
-use crate::motion::ik::{leg_reach, reachable_shift, turn_end, two_bone_ik};
+use crate::motion::ik::{leg_reach, reachable_shift, turn_end, turn_to_height, two_bone_ik};
 use crate::motion::pose::{ModelPose, Pose, local_pose_from_model};
 use crate::motion::roles::Side;
 
@@ -77,6 +77,10 @@ const TOE_FIRST_LEG_SWING: f32 = 0.1;
 /// Over how long (s) from the heel's plant its foot's ball is brought up from the floor to
 /// its own flat height (see [`FootLock::apply`]'s floor pass).
 const BALL_UP_S: f32 = 0.1;
+
+/// How far into its swing (0 to 1) a foot lifted by a leg near rest is held by its ball (see
+/// [`FootLock::apply`]).
+const BALL_SWING_UNTIL: f32 = 0.5;
 
 /// How far (m) above its flat height a held heel has risen when a foot whose ball is held up
 /// on its floor rolls on to the ball.
@@ -214,11 +218,13 @@ impl<'a> LockInput<'a> {
     }
 
     /// The same with the walk's factor on the leg swing, `leg_swing` (1 its full stride, 0 legs
-    /// at rest). Legs at rest take the cycle's mean ankle angle, which points the foot down
-    /// (about 14° for the shipped clip): the swing holds such a foot by its toe tip at the base
-    /// pose's lowest height, and the stance its heel at the base pose's heel height, so the
-    /// foot came down about 4 cm in the touch-down frame. By `1 − leg_swing` of the way, over
-    /// the end of the swing, the point it lands on is brought to the height it will be held at.
+    /// at rest). The swing holds a foot by its lowest point at the base pose's lowest height,
+    /// and the stance by its support point at the base pose's height for it; where the foot's
+    /// angle differs from the base pose's (legs scaled towards rest), the two disagree, and a
+    /// foot pointing down came down about 4 cm in the touch-down frame. By `1 − leg_swing` of
+    /// the way, over the end of the swing, the point it lands on is brought to the height it
+    /// will be held at, and over the first half the ball is held no lower than the stance
+    /// held it (a foot lifted flat by legs near rest fell 3 cm at lift-off).
     pub fn with_leg_swing(mut self, leg_swing: f32) -> LockInput<'a> {
         self.leg_swing = unit_or(leg_swing, 1.0);
         self
@@ -867,6 +873,21 @@ impl FootLock {
                         + k * (input.base_heights.foot_lowest(side) + input.height_bias - floor)
                             .max(0.0);
                     let mut rise = wanted - low;
+                    // A leg near rest lifts its foot flat (its ankle scaled towards a flat
+                    // stand): its lowest point is then the heel, well under the base pose's
+                    // ball, which left the floor last. Over the first half of the swing the
+                    // ball is held no lower than the base pose's, as the stance held it (held
+                    // by its lowest point alone, the foot fell 3 cm at lift-off and swung along
+                    // the floor).
+                    let hold_ball = (1.0 - input.leg_swing)
+                        * (1.0 - smoothstep(progress.unwrap_or(1.0) / BALL_SWING_UNTIL));
+                    if hold_ball > 0.0 {
+                        let ball = base.support_point(model, side, Support::Toe).y + self.offset.y;
+                        let want_ball =
+                            input.support_height(side, Support::Toe) + input.height_bias;
+                        // (The released hold, `shift`, already moves it part of the way.)
+                        rise = rise.max((want_ball - ball - shift.y) * hold_ball);
+                    }
                     // A leg at rest lands its foot at the height the stance will hold its
                     // landing point at (see `LockInput::with_leg_swing`), brought there over
                     // the end of the swing along a smoothstep.
@@ -974,32 +995,6 @@ impl FootLock {
             });
         }
     }
-}
-
-/// The turn about `axis` (unit, horizontal or not) of smallest size that brings the point `v`
-/// (relative to a point on the axis) to height `want` above that point; `None` if no turn
-/// reaches it.
-fn turn_to_height(v: Vec3, axis: Vec3, want: f32) -> Option<f32> {
-    let a = axis.normalize_or(Vec3::X);
-    let along = a * a.dot(v);
-    let d = v - along;
-    // Height of the turned point: y(θ) = along.y + A cos θ + B sin θ = along.y + R sin(θ + φ).
-    let (ay, by) = (d.y, a.cross(d).y);
-    let r = (ay * ay + by * by).sqrt();
-    if r < 1e-6 {
-        return None;
-    }
-    let x = (want - along.y) / r;
-    if !(-1.0..=1.0).contains(&x) {
-        return None;
-    }
-    let w = x.asin();
-    let phi = ay.atan2(by);
-    let (t1, t2) = (
-        wrap_angle(w - phi),
-        wrap_angle(std::f32::consts::PI - w - phi),
-    );
-    Some(if t1.abs() <= t2.abs() { t1 } else { t2 })
 }
 
 /// Pitches a planted foot about its support point (and the leg by IK to the moved ankle) so that

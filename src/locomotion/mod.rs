@@ -20,14 +20,7 @@ pub use generate::{FootLock, LockInput, WalkGenerator, generate_walk};
 use crate::motion::contact::Support;
 use crate::motion::roles::Side;
 
-/// An angle (rad) wrapped into [−π, π): `(a + π).rem_euclid(2π) − π` bit for bit, without a
-/// floating-point remainder where `a + π` is within one turn of [0, 2π) (the differences of
-/// wrapped angles the walk takes): `fmod` is exact there, so the remainder is the sum or
-/// difference itself. Non-finite in, non-finite out.
-pub(crate) fn wrap_angle(a: f32) -> f32 {
-    use std::f32::consts::{PI, TAU};
-    crate::motion::cycle::rem_period(a + PI, TAU) - PI
-}
+pub(crate) use crate::motion::cycle::wrap_angle;
 
 /// A smoothstep of `t` clamped to 0–1: 0 and 1 at the ends, with zero slope there.
 pub(crate) fn smoothstep(t: f32) -> f32 {

@@ -725,6 +725,15 @@ pub(crate) fn rem_period(x: f32, period: f32) -> f32 {
     }
 }
 
+/// An angle (rad) wrapped into [−π, π): `(a + π).rem_euclid(2π) − π` bit for bit, without a
+/// floating-point remainder where `a + π` is within one turn of [0, 2π) (the differences of
+/// wrapped angles the walk takes): `fmod` is exact there, so the remainder is the sum or
+/// difference itself. Non-finite in, non-finite out.
+pub(crate) fn wrap_angle(a: f32) -> f32 {
+    use std::f32::consts::{PI, TAU};
+    crate::motion::cycle::rem_period(a + PI, TAU) - PI
+}
+
 /// `d.rem_euclid(1.0)` (see [`rem_period`]).
 #[inline]
 fn rem_unit(d: f32) -> f32 {

@@ -226,6 +226,32 @@ pub fn turn_end(model: &mut ModelPose, chain: &LegChain, turn: Quat) {
     }
 }
 
+/// The turn about `axis` (unit, horizontal or not) of smallest size that brings the point `v`
+/// (relative to a point on the axis) to height `want` above that point; `None` if no turn
+/// reaches it.
+pub(crate) fn turn_to_height(v: Vec3, axis: Vec3, want: f32) -> Option<f32> {
+    let a = axis.normalize_or(Vec3::X);
+    let along = a * a.dot(v);
+    let d = v - along;
+    // Height of the turned point: y(θ) = along.y + A cos θ + B sin θ = along.y + R sin(θ + φ).
+    let (ay, by) = (d.y, a.cross(d).y);
+    let r = (ay * ay + by * by).sqrt();
+    if r < 1e-6 {
+        return None;
+    }
+    let x = (want - along.y) / r;
+    if !(-1.0..=1.0).contains(&x) {
+        return None;
+    }
+    let w = x.asin();
+    let phi = ay.atan2(by);
+    let (t1, t2) = (
+        super::cycle::wrap_angle(w - phi),
+        super::cycle::wrap_angle(std::f32::consts::PI - w - phi),
+    );
+    Some(if t1.abs() <= t2.abs() { t1 } else { t2 })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -347,6 +347,9 @@ pub struct Walker {
     pub(crate) gait: GaitState,
     /// The stop/start ramp on the cadence (1 walking, 0 standing).
     pub(crate) gait_ramp: f32,
+    /// The factor on the cadence the gait state asks for (before the stop/start ramp),
+    /// followed at a limited rate (see `CADENCE_RATE_PER_S`).
+    pub(crate) cadence: f32,
     /// Stopping: the cadence has begun to come to rest (it begins only with both feet down,
     /// then goes on).
     pub(crate) ramp_falling: bool,
@@ -434,6 +437,7 @@ impl Default for Walker {
             gait_factor: 1.0,
             gait: GaitState::Walking,
             gait_ramp: 1.0,
+            cadence: 1.0,
             ramp_falling: false,
             turn_wanted_s: 0.0,
             turn_steps: 0,

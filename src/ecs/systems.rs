@@ -320,6 +320,16 @@ pub fn advance_phase(
             }
             _ => w.gait_factor.sqrt(),
         };
+        // A change of gait state changes that at once (a stop turning into a turn on the
+        // spot: 0.35 -> 0.75, and the body, carried by the stance leg at twice the rate,
+        // jolted 15 mm in the frame): it follows at most at CADENCE_RATE_PER_S.
+        let cadence = if w.started {
+            let max = CADENCE_RATE_PER_S * dt;
+            w.cadence + (cadence - w.cadence).clamp(-max, max)
+        } else {
+            cadence
+        };
+        w.cadence = cadence;
         let tempo = w.current.tempo * base_tempo * cadence * w.gait_ramp;
         w.tempo = tempo;
         if w.phase.to_bits() != w.phase_written.to_bits() {
@@ -575,7 +585,8 @@ fn follow_wish(w: &mut Walker, desired: Option<f32>) -> Option<f32> {
 
 /// The legs' swing factor moved towards `stride` while one foot is planted and the other
 /// swings, along a smoothstep over the rest of that swing (so that it gets there by touch-down
-/// and the swinging foot's motion stays smooth); in double support it is kept, so that the
+/// and the swinging foot's motion stays smooth), in a start growing at most as fast as a change
+/// of `MAX_START_STRIDE_GROWTH_PER_SWING` over the swing; in double support it is kept, so that the
 /// planted feet keep their distance. Before the first frame it takes `stride` at once.
 fn follow_stride(w: &mut Walker, cycle: &GaitCycle, phase: f32, stride: f32) {
     if !w.started {
@@ -586,24 +597,49 @@ fn follow_stride(w: &mut Walker, cycle: &GaitCycle, phase: f32, stride: f32) {
         w.swing_seen = 0.0;
         return;
     };
-    let k = match cycle.swing_progress(swinging, phase) {
+    let change = match cycle.swing_progress(swinging, phase) {
         Some(p) => {
             let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
             // A new swing begins at 0 (also when no double support was seen between).
             let from = if p >= w.swing_seen { w.swing_seen } else { 0.0 };
             let (h0, h1) = (smooth(from), smooth(p));
             w.swing_seen = p;
-            if h0 < 1.0 {
+            let k = if h0 < 1.0 {
                 ((h1 - h0) / (1.0 - h0)).clamp(0.0, 1.0)
             } else {
                 1.0
+            };
+            // What is left of the way is taken up along the swing's smoothstep. In a start
+            // the wanted stride still grows during the first swings (the wanted speed rising),
+            // and what it grew late in a swing was taken up in the swing's last frames, at
+            // touch-down: the stance leg's angles, changing that fast, carried the body over
+            // the planted foot at up to 32 mm a frame, stopping in one (a ground-point jolt of
+            // 34 mm in the bottleneck). While starting, a longer stride is taken up at most as
+            // fast as a change of the whole stride over this swing makes now (a constant wish
+            // of up to that is not held back), the rest left to the next swing. Not while
+            // walking or for a shorter stride: capped there too, the gait lagged the avoidance
+            // model's speeds and the counterflow jammed on 6 of 40 seeds (2 without the cap),
+            // the bottleneck's walkers pressed on into the walls.
+            let grow = (stride - w.leg_scale) * k;
+            if w.gait == GaitState::Starting {
+                grow.min((h1 - h0).max(0.0) * MAX_START_STRIDE_GROWTH_PER_SWING)
+            } else {
+                grow
             }
         }
         // A foot whose stance is not one interval: over about a swing's time.
-        None => (w.time_step / 0.3).min(1.0),
+        None => (stride - w.leg_scale) * (w.time_step / 0.3).min(1.0),
     };
-    w.leg_scale += (stride - w.leg_scale) * k;
+    w.leg_scale += change;
 }
+
+/// How fast (per second) the cadence factor of a gait state may change (see
+/// `Walker::cadence`): 0.35 to 0.75 takes 0.2 s.
+const CADENCE_RATE_PER_S: f32 = 2.0;
+
+/// The largest growth of [`Walker::leg_scale`] over one swing of a start, taken up along the
+/// swing's smoothstep (see `follow_stride`).
+const MAX_START_STRIDE_GROWTH_PER_SWING: f32 = 1.0;
 
 fn wrap_angle(a: f32) -> f32 {
     crate::locomotion::wrap_angle(if a.is_finite() { a } else { 0.0 })
@@ -954,6 +990,10 @@ fn animate_group(
             w.leg_rate *= (-w.time_step / LEG_COAST_S).exp();
             w.leg_scale = (w.leg_scale + w.leg_rate).max(0.0);
             stride = w.leg_scale;
+            // The swing's progress is still followed (`follow_stride` goes on from it).
+            w.swing_seen = swinging_foot(cycle, at)
+                .and_then(|side| cycle.swing_progress(side, at))
+                .unwrap_or(0.0);
         } else {
             if w.gait == GaitState::Starting && !w.first_step_landed {
                 stride = stride.min(FIRST_STEP_STRIDE);

@@ -862,3 +862,76 @@ fn a_turn_on_the_spot_called_off_in_mid_step_stands_on_both_feet() {
         report.worst_slide_m * 1e3
     );
 }
+
+/// A wish that swings from one side to the other and back (±1 rad every half second, as the
+/// speed model's wish does passing someone; turn rate 2 rad/s as in the crowd) turns the
+/// heading back at a bounded angular acceleration: the ground point (the agent's transform,
+/// what a trajectory records) changes its frame's step by at most 8.5 mm (6.1–7.9 mm for these
+/// six walkers; the walk's own sway makes about 2 mm), while the heading follows the wish (a
+/// range of over 0.8 rad). Before the heading's acceleration was bounded and its turn braked
+/// before each foot's turn ends, the 2 rad/s turn reversed or stopped in one frame and the
+/// body swung about the planted foot at once: 12.7–18.7 mm.
+#[test]
+fn a_wish_swinging_side_to_side_turns_the_heading_back_at_a_bounded_acceleration() {
+    let mut app = agewalk::ecs::headless_app(shipped().clone(), DT as f64);
+    let agents: Vec<Entity> = (0..6)
+        .map(|k| {
+            app.world_mut()
+                .spawn((
+                    AgeWalk::from_age(25.0 + 10.0 * k as f32),
+                    Transform::from_xyz(4.0 * k as f32, 0.0, 0.0),
+                    WalkSteering {
+                        turn_rate: 2.0,
+                        ..default()
+                    },
+                ))
+                .id()
+        })
+        .collect();
+    let mut trails = vec![Vec::new(); agents.len()];
+    let (mut lowest, mut highest) = (vec![0.0f32; agents.len()], vec![0.0f32; agents.len()]);
+    for f in 0..600 {
+        for (k, &e) in agents.iter().enumerate() {
+            if f >= 120 {
+                // Each agent at its own moment of the step.
+                let side = if ((f + 5 * k) / 30) % 2 == 0 {
+                    1.0
+                } else {
+                    -1.0
+                };
+                app.world_mut()
+                    .get_mut::<WalkSteering>(e)
+                    .unwrap()
+                    .desired_heading = Some(side);
+            }
+        }
+        app.update();
+        for (k, &e) in agents.iter().enumerate() {
+            if f >= 150 {
+                let t = app.world().get::<Transform>(e).unwrap().translation;
+                trails[k].push(Vec3::new(t.x, 0.0, t.z));
+                let h = app.world().get::<Walker>(e).unwrap().heading();
+                lowest[k] = lowest[k].min(h);
+                highest[k] = highest[k].max(h);
+            }
+        }
+    }
+    let jolts: Vec<f32> = trails.iter().map(|t| max_second_difference(t)).collect();
+    println!(
+        "swinging wish: ground-point second differences (mm) {:.2?}, headings {lowest:.2?} to {highest:.2?}",
+        jolts.iter().map(|j| j * 1e3).collect::<Vec<_>>()
+    );
+    for k in 0..agents.len() {
+        assert!(
+            highest[k] - lowest[k] > 0.8,
+            "agent {k}: heading only {:.2} to {:.2}",
+            lowest[k],
+            highest[k]
+        );
+        assert!(
+            jolts[k] <= 0.0085,
+            "agent {k}: the ground point jolted {:.2} mm a frame per frame",
+            jolts[k] * 1e3
+        );
+    }
+}

@@ -365,6 +365,9 @@ pub struct Walker {
     /// points this frame (wishes either side of straight behind set it turning back and
     /// forth: an agent stood so in an empty corridor for 40 s).
     pub(crate) turn_sign: f32,
+    /// How fast the heading turned in the last frame it turned (rad/s, + towards +heading);
+    /// it changes at most at `TURN_ACCEL_RAD_S2`.
+    pub(crate) heading_rate: f32,
     /// How far the legs are in the standing pose (0 walking, 1 standing): the stride shrinks to
     /// nothing over the last steps, so the feet come to stand side by side.
     pub(crate) stand_blend: f32,
@@ -443,6 +446,7 @@ impl Default for Walker {
             turn_steps: 0,
             last_both: true,
             turn_sign: 0.0,
+            heading_rate: 0.0,
             stand_blend: 0.0,
             swing_landed: false,
             first_step_landed: false,

@@ -236,6 +236,11 @@ const TURN_RESPONSE_S: f32 = 0.05;
 /// even where the other way is now the shorter (see `Walker::turn_sign`).
 const KEEP_TURNING_ABOVE_RAD: f32 = 2.4;
 
+/// The largest angular acceleration of the heading (rad/s²): a 2 rad/s turn reverses over 3
+/// frames at 60 a second. (30 was tried: fewer jolts still, but the bottleneck jammed on 14 of
+/// 40 seeds, 6 before; at 150 the jolts' share fell by a sixth only.)
+const TURN_ACCEL_RAD_S2: f32 = 80.0;
+
 /// Advances each agent's clock: the time step (capped, so a hitch slows rather than teleports),
 /// the parameter blend, the turn towards the desired heading and the gait phase.
 pub fn advance_phase(
@@ -268,6 +273,7 @@ pub fn advance_phase(
         // Turn on one foot only: in double support the body cannot turn about one planted foot
         // without dragging the other. (Before the first frame the heading comes from the spawn
         // transform, in `animate`.)
+        let mut turned = false;
         if w.started
             && let Some(desired) = wish
         {
@@ -298,8 +304,41 @@ pub fn advance_phase(
                     w.turn_sign = turn.signum();
                 }
                 let max = steer.turn_rate.max(0.0) * dt;
-                w.heading = wrap_angle(w.heading + (turn * turn_share).clamp(-max, max));
+                let step = (turn * turn_share).clamp(-max, max);
+                // The heading's rate changes at most at TURN_ACCEL_RAD_S2, and is at most what
+                // still stops within what is left of the turn. Without it, a wish swinging
+                // from one side to the other reversed a 2 rad/s turn in one frame, the body
+                // swinging about the planted foot the other way at once: most of the ground
+                // points' jolts over 5 mm (a share 2-6 times smaller since, in every scenario).
+                let a = TURN_ACCEL_RAD_S2;
+                let brake = (2.0 * a * turn.abs()).sqrt() * dt;
+                // ... and what still stops by the end of this foot's turn (the swinging foot at
+                // TURN_UNTIL_SWING, at this cadence): a turn cut off there jolted the body as
+                // one reversed.
+                let until_s = swinging_foot(cycle, at).and_then(|side| {
+                    let p = cycle.swing_progress(side, at)?;
+                    let [stance] = cycle.stance(side) else {
+                        return None;
+                    };
+                    let cycles_per_s = w.tempo / cycle.duration();
+                    (cycles_per_s > 0.0).then(|| {
+                        (TURN_UNTIL_SWING - p).max(0.0) * (1.0 - stance.length()) / cycles_per_s
+                    })
+                });
+                let brake = brake.min(until_s.map_or(f32::INFINITY, |t| a * t * dt));
+                let step = step.clamp(-brake, brake);
+                let dv = a * dt * dt;
+                let prev = w.heading_rate * dt;
+                let step = prev + (step - prev).clamp(-dv, dv);
+                w.heading_rate = if dt > 0.0 { step / dt } else { 0.0 };
+                w.heading = wrap_angle(w.heading + step);
+                turned = true;
             }
+        }
+        if !turned {
+            // Not turning this frame (double support, the swinging foot coming down, no wish):
+            // the next turn starts from rest.
+            w.heading_rate = 0.0;
         }
         // The phase accumulates in f64 (an f32 sum drifted 5e-4 cycles an hour in the soak);
         // a phase set from outside since the last frame restarts it.

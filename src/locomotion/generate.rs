@@ -1135,22 +1135,10 @@ fn lift_toe_tip(
     if p.y + v.y >= floor || !v.is_finite() {
         return;
     }
-    let a = axis.normalize_or(Vec3::X);
-    let along = a * a.dot(v);
-    let d = v - along;
-    // Height of the turned tip over the joint: y(θ) = A cos θ + B sin θ = R sin(θ + φ).
-    let (ay, by) = (d.y, a.cross(d).y);
-    let r = (ay * ay + by * by).sqrt();
-    if r < 1e-6 {
+    let Some((theta, _)) = crate::motion::ik::turn_to_nearest_height(v, axis, floor - p.y) else {
         return;
-    }
-    let want = ((floor - p.y - along.y) / r).clamp(-1.0, 1.0).asin();
-    let phi = ay.atan2(by);
-    let (t1, t2) = (
-        wrap_angle(want - phi),
-        wrap_angle(std::f32::consts::PI - want - phi),
-    );
-    let theta = if t1.abs() <= t2.abs() { t1 } else { t2 };
+    };
+    let a = axis.normalize_or(Vec3::X);
     let turn = Quat::from_axis_angle(a, theta);
     model.rotations[toe] = turn * model.rotations[toe];
     for j in toe + 1..skel.len() {

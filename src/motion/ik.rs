@@ -230,6 +230,15 @@ pub fn turn_end(model: &mut ModelPose, chain: &LegChain, turn: Quat) {
 /// (relative to a point on the axis) to height `want` above that point; `None` if no turn
 /// reaches it.
 pub(crate) fn turn_to_height(v: Vec3, axis: Vec3, want: f32) -> Option<f32> {
+    turn_to_nearest_height(v, axis, want)
+        .filter(|&(_, reached)| reached)
+        .map(|(turn, _)| turn)
+}
+
+/// The turn about `axis` of smallest size that brings the point `v` (relative to a point on the
+/// axis) to the height nearest `want` that a turn reaches, and whether that is `want`; `None`
+/// if `v` lies on the axis (no turn moves it).
+pub(crate) fn turn_to_nearest_height(v: Vec3, axis: Vec3, want: f32) -> Option<(f32, bool)> {
     let a = axis.normalize_or(Vec3::X);
     let along = a * a.dot(v);
     let d = v - along;
@@ -240,16 +249,14 @@ pub(crate) fn turn_to_height(v: Vec3, axis: Vec3, want: f32) -> Option<f32> {
         return None;
     }
     let x = (want - along.y) / r;
-    if !(-1.0..=1.0).contains(&x) {
-        return None;
-    }
-    let w = x.asin();
+    let reached = (-1.0..=1.0).contains(&x);
+    let w = x.clamp(-1.0, 1.0).asin();
     let phi = ay.atan2(by);
     let (t1, t2) = (
         super::cycle::wrap_angle(w - phi),
         super::cycle::wrap_angle(std::f32::consts::PI - w - phi),
     );
-    Some(if t1.abs() <= t2.abs() { t1 } else { t2 })
+    Some((if t1.abs() <= t2.abs() { t1 } else { t2 }, reached))
 }
 
 #[cfg(test)]

@@ -253,6 +253,7 @@ fn scene(
     config: Res<CrowdConfig>,
     dynamics: Res<agewalk::crowd::CrowdDynamics>,
     args: Res<Args>,
+    goals: Query<(&Transform, &agewalk::crowd::Goal)>,
 ) {
     // The ground covers the plaza and every wall, with a margin.
     let reach = dynamics
@@ -358,8 +359,16 @@ fn scene(
                 Vec3::new(o.x, 0.0, o.y)
             };
             if args.eye_level {
-                Transform::from_translation(c + from(7.0) + Vec3::Y * 1.6)
-                    .looking_at(c + Vec3::new(0.0, 1.0, 0.0), Vec3::Y)
+                // Beside the agents' ways, not on one (in the bottleneck the first clear way
+                // round put the camera in the stream beyond the door: a walker filled the
+                // frame, its feet out of view).
+                let paths: Vec<AgentPath> = goals
+                    .iter()
+                    .map(|(t, g)| AgentPath::of(Vec2::new(t.translation.x, t.translation.z), &g.0))
+                    .collect();
+                let spot = eye_level_spot(&dynamics.walls, Vec2::new(c.x, c.z), &paths);
+                Transform::from_translation(Vec3::new(spot.x, 1.6, spot.y))
+                    .looking_at(c + Vec3::new(0.0, 0.8, 0.0), Vec3::Y)
             } else if args.close {
                 Transform::from_translation(c + from(9.0) + Vec3::Y * 4.0)
                     .looking_at(c + Vec3::new(0.0, 0.5, 0.0), Vec3::Y)
@@ -391,6 +400,74 @@ fn clear_offset(walls: &agewalk::crowd::Walls, c: Vec2, distance: f32) -> Vec2 {
         })
         .find(|&o| !walls.crossed(c + o, c))
         .unwrap_or(Vec2::new(0.0, distance))
+}
+
+/// An agent's way at the start: its position and its route's waypoints in order, or the
+/// circle it walks round.
+enum AgentPath {
+    Line(Vec<Vec2>),
+    Circle { centre: Vec2, radius: f32 },
+}
+
+impl AgentPath {
+    fn of(at: Vec2, destination: &agewalk::crowd::route::Destination) -> AgentPath {
+        use agewalk::crowd::route::Destination;
+        match destination {
+            Destination::Route(r) => AgentPath::Line(
+                std::iter::once(at)
+                    .chain(r.waypoints().iter().map(|s| (s.a + s.b) * 0.5))
+                    .collect(),
+            ),
+            Destination::Around { centre } => AgentPath::Circle {
+                centre: *centre,
+                radius: (at - *centre).length(),
+            },
+            _ => AgentPath::Line(vec![at]),
+        }
+    }
+
+    /// How far `p` is from this way (m).
+    fn distance(&self, p: Vec2) -> f32 {
+        match self {
+            AgentPath::Line(points) if points.len() == 1 => (p - points[0]).length(),
+            AgentPath::Line(points) => points
+                .windows(2)
+                .map(|w| agewalk::crowd::Segment { a: w[0], b: w[1] }.distance(p))
+                .fold(f32::INFINITY, f32::min),
+            AgentPath::Circle { centre, radius } => ((p - *centre).length() - radius).abs(),
+        }
+    }
+}
+
+/// Where an eye-level camera looking at `c` stands: the first of 16 ways round (from in
+/// front), at 7 m, then 5, then 9, whose line of sight to `c` crosses no wall and which is at
+/// least 3 m from every agent's way; failing that, the clear one farthest from them (7 m in
+/// front if none is clear).
+fn eye_level_spot(walls: &agewalk::crowd::Walls, c: Vec2, paths: &[AgentPath]) -> Vec2 {
+    let clearance = |p: Vec2| {
+        paths
+            .iter()
+            .map(|a| a.distance(p))
+            .fold(f32::INFINITY, f32::min)
+    };
+    let mut best: Option<(f32, Vec2)> = None;
+    for distance in [7.0f32, 5.0, 9.0] {
+        for k in 0..16 {
+            let a = k as f32 * std::f32::consts::TAU / 16.0;
+            let p = c + Vec2::new(a.sin(), a.cos()) * distance;
+            if walls.crossed(p, c) {
+                continue;
+            }
+            let free = clearance(p);
+            if free >= 3.0 {
+                return p;
+            }
+            if best.is_none_or(|(f, _)| free > f) {
+                best = Some((free, p));
+            }
+        }
+    }
+    best.map_or(c + Vec2::new(0.0, 7.0), |(_, p)| p)
 }
 
 /// Following one agent with the camera.

@@ -250,9 +250,11 @@ fn scene(
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
     mut images: ResMut<Assets<Image>>,
-    config: Res<CrowdConfig>,
-    dynamics: Res<agewalk::crowd::CrowdDynamics>,
-    args: Res<Args>,
+    (config, dynamics, args): (
+        Res<CrowdConfig>,
+        Res<agewalk::crowd::CrowdDynamics>,
+        Res<Args>,
+    ),
     goals: Query<(&Transform, &agewalk::crowd::Goal)>,
 ) {
     // The ground covers the plaza and every wall, with a margin.

@@ -282,11 +282,9 @@ pub fn advance_phase(
             // it about the planted one (at 2 rad/s, 9 mm a frame at 27 cm), and in a slow
             // stride it is already within a centimetre of the floor then, so it would be
             // dragged as it lands.
-            let may_turn = swinging_foot(cycle, at).is_some_and(|side| {
-                cycle
-                    .swing_progress(side, at)
-                    .is_none_or(|p| p <= TURN_UNTIL_SWING)
-            });
+            let swing = swinging_foot(cycle, at).map(|side| (side, cycle.swing_progress(side, at)));
+            let may_turn =
+                swing.is_some_and(|(_, progress)| progress.is_none_or(|p| p <= TURN_UNTIL_SWING));
             // Stopping, standing or starting, the swinging foot is being brought down beside
             // the other (the stand blend): both are on the ground, so no turn. Stepping on the
             // spot, it is lifted in turn (the lock holds the swinging foot's clearance at any
@@ -305,31 +303,18 @@ pub fn advance_phase(
                 }
                 let max = steer.turn_rate.max(0.0) * dt;
                 let step = (turn * turn_share).clamp(-max, max);
-                // The heading's rate changes at most at TURN_ACCEL_RAD_S2, and is at most what
-                // still stops within what is left of the turn. Without it, a wish swinging
-                // from one side to the other reversed a 2 rad/s turn in one frame, the body
-                // swinging about the planted foot the other way at once: most of the ground
-                // points' jolts over 5 mm (a share 2-6 times smaller since, in every scenario).
-                let a = TURN_ACCEL_RAD_S2;
-                let brake = (2.0 * a * turn.abs()).sqrt() * dt;
-                // ... and what still stops by the end of this foot's turn (the swinging foot at
-                // TURN_UNTIL_SWING, at this cadence): a turn cut off there jolted the body as
-                // one reversed.
-                let until_s = swinging_foot(cycle, at).and_then(|side| {
-                    let p = cycle.swing_progress(side, at)?;
+                // What is left of this foot's turn (the swinging foot at TURN_UNTIL_SWING), at
+                // this cadence.
+                let turn_left_s = swing.and_then(|(side, progress)| {
                     let [stance] = cycle.stance(side) else {
                         return None;
                     };
-                    let cycles_per_s = w.tempo / cycle.duration();
+                    let (p, cycles_per_s) = (progress?, w.tempo / cycle.duration());
                     (cycles_per_s > 0.0).then(|| {
                         (TURN_UNTIL_SWING - p).max(0.0) * (1.0 - stance.length()) / cycles_per_s
                     })
                 });
-                let brake = brake.min(until_s.map_or(f32::INFINITY, |t| a * t * dt));
-                let step = step.clamp(-brake, brake);
-                let dv = a * dt * dt;
-                let prev = w.heading_rate * dt;
-                let step = prev + (step - prev).clamp(-dv, dv);
+                let step = accelerate_turn(w.heading_rate, step, turn, turn_left_s, dt);
                 w.heading_rate = if dt > 0.0 { step / dt } else { 0.0 };
                 w.heading = wrap_angle(w.heading + step);
                 turned = true;
@@ -670,6 +655,23 @@ fn follow_stride(w: &mut Walker, cycle: &GaitCycle, phase: f32, stride: f32) {
         None => (stride - w.leg_scale) * (w.time_step / 0.3).min(1.0),
     };
     w.leg_scale += change;
+}
+
+/// The heading's step this frame (rad): `step`, what the turn share and the turn rate ask
+/// for, with the heading's rate changing at most at [`TURN_ACCEL_RAD_S2`] from `rate` (rad/s,
+/// the last frame's) and no faster than what still stops within the `turn` left and within
+/// `stop_within_s` (what is left of this foot's turn). Without it, a wish swinging from one
+/// side to the other reversed a 2 rad/s turn in one frame, and a turn cut off as the swinging
+/// foot came down stopped in one, the body swinging about the planted foot at once: most of
+/// the ground points' jolts over 5 mm (a share 2-6 times smaller since, in every scenario).
+fn accelerate_turn(rate: f32, step: f32, turn: f32, stop_within_s: Option<f32>, dt: f32) -> f32 {
+    let a = TURN_ACCEL_RAD_S2;
+    let brake = (2.0 * a * turn.abs()).sqrt() * dt;
+    let brake = brake.min(stop_within_s.map_or(f32::INFINITY, |t| a * t * dt));
+    let step = step.clamp(-brake, brake);
+    let dv = a * dt * dt;
+    let prev = rate * dt;
+    prev + (step - prev).clamp(-dv, dv)
 }
 
 /// How fast (per second) the cadence factor of a gait state may change (see

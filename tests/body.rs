@@ -204,9 +204,11 @@ fn bodies_of_every_layout_are_well_formed() {
     for (name, g) in generators() {
         let pose = body::neutral_pose(g.base.skeleton(), g.deformer.reference());
         let input = body::bind_input(&g.base, &pose);
-        for lod in Lod::ALL {
-            let mesh = body::build(&input, lod);
-            check(&name, &g, lod, &mesh, &pose);
+        for outfit in body::Outfit::ALL {
+            for lod in Lod::ALL {
+                let mesh = body::build_dressed(&input, lod, outfit);
+                check(&format!("{name} {outfit:?}"), &g, lod, &mesh, &pose);
+            }
         }
     }
 }
@@ -215,16 +217,19 @@ fn bodies_of_every_layout_are_well_formed() {
 fn levels_of_detail_keep_their_budgets() {
     let g = &common::shipped().generator;
     let pose = body::neutral_pose(g.base.skeleton(), g.deformer.reference());
-    let [high, medium, low] = body::build_lods(&body::bind_input(&g.base, &pose));
-    let (h, m, l) = (
-        high.triangle_count(),
-        medium.triangle_count(),
-        low.triangle_count(),
-    );
-    println!("triangles: {h} / {m} / {l}");
-    assert!((2400..=3600).contains(&h), "high: {h}");
-    assert!((450..=800).contains(&m), "medium: {m}");
-    assert!((80..=190).contains(&l), "low: {l}");
+    for outfit in body::Outfit::ALL {
+        let [high, medium, low] =
+            body::build_dressed_lods(&body::bind_input(&g.base, &pose), outfit);
+        let (h, m, l) = (
+            high.triangle_count(),
+            medium.triangle_count(),
+            low.triangle_count(),
+        );
+        println!("{outfit:?} triangles: {h} / {m} / {l}");
+        assert!((2400..=3600).contains(&h), "{outfit:?} high: {h}");
+        assert!((450..=800).contains(&m), "{outfit:?} medium: {m}");
+        assert!((80..=190).contains(&l), "{outfit:?} low: {l}");
+    }
 }
 
 #[test]

@@ -4,7 +4,7 @@
 
 use glam::Vec4;
 
-use super::Region;
+use super::{Outfit, Region};
 use crate::age::Sex;
 
 /// Skin tones, light to dark (sRGB), after the Fitzpatrick types I–VI.
@@ -93,9 +93,23 @@ pub fn greying(age: f32, seed: u64) -> f32 {
     x * x * (3.0 - 2.0 * x)
 }
 
+/// The share of women drawn in skirts (a design choice for variety, not a survey figure).
+pub const SKIRT_SHARE: f64 = 0.4;
+
+/// What an agent wears below the waist, by `seed`: [`SKIRT_SHARE`] of women a skirt, everyone
+/// else (and anyone of unknown sex) trousers.
+pub fn outfit_of(seed: u64, sex: Option<Sex>) -> Outfit {
+    let roll = (mix(seed ^ 0x0073_6b69_7274) % 1000) as f64 / 1000.0;
+    if sex == Some(Sex::Female) && roll < SKIRT_SHARE {
+        Outfit::Skirt
+    } else {
+        Outfit::Trousers
+    }
+}
+
 impl Look {
     /// The look of an agent: palettes by `seed`, hair greyed by `age`. Women and men draw
-    /// from the same palettes (the mesh has no skirts yet).
+    /// from the same palettes (a skirt, [`outfit_of`], takes the trousers' colour).
     pub fn of(seed: u64, age: f32, sex: Option<Sex>) -> Look {
         let _ = sex;
         let hair = pick(&HAIR, seed, 1);
@@ -149,5 +163,25 @@ mod tests {
             .map(|s| Look::of(s, 30.0, None).srgb[Region::Top as usize].map(|v| (v * 255.0) as u32))
             .collect();
         assert!(distinct.len() >= 10, "{} top colours", distinct.len());
+    }
+
+    #[test]
+    fn some_women_wear_skirts_and_nobody_else_does() {
+        let skirts = |sex| {
+            (0..1000)
+                .filter(|&s| outfit_of(s, sex) == Outfit::Skirt)
+                .count()
+        };
+        let women = skirts(Some(Sex::Female));
+        assert!(
+            (330..=470).contains(&women),
+            "{women} of 1000 women in skirts"
+        );
+        assert_eq!(skirts(Some(Sex::Male)), 0);
+        assert_eq!(skirts(None), 0);
+        assert_eq!(
+            outfit_of(7, Some(Sex::Female)),
+            outfit_of(7, Some(Sex::Female))
+        );
     }
 }

@@ -8,7 +8,9 @@
 //! –fingertips, the hand flattened) and a shoe per foot whose sole runs through the foot's heel
 //! and toe support points (so a planted foot's sole is where the foot lock holds it). Widths come
 //! from the skeleton's bone lengths (hip and shoulder spans, thigh and upper-arm lengths) and its
-//! standing height. Each ring of a tube is bound to the joint that drives its bone, blended with
+//! standing height. A body in a skirt ([`Outfit::Skirt`]) has one more tube, from the waist to
+//! just above the knees, each of its vertices bound to the pelvis near the waist and to the
+//! thigh on its side towards the hem (both thighs at the front and back), over bare legs. Each ring of a tube is bound to the joint that drives its bone, blended with
 //! the next bone's joint near a joint (at most two, always ≤ 4 bones a vertex, weights summing
 //! to 1). Every vertex has a [`Region`] (skin, hair, top, trousers, shoes) that the renderer
 //! colours per agent.
@@ -30,7 +32,7 @@ use glam::{Quat, Vec3};
 
 use crate::motion::{JointMap, ModelPose, Pose, Skeleton, forward_kinematics};
 
-pub use shape::build;
+pub use shape::{build, build_dressed};
 
 /// What part of the clothing or body a vertex belongs to (coloured per agent).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -57,6 +59,22 @@ impl Region {
         Region::Bottom,
         Region::Shoes,
     ];
+}
+
+/// What an agent wears below the waist: the mesh differs (a skirt is its own tube; the legs
+/// below its hem are bare).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Outfit {
+    /// Trousers to the shoes.
+    #[default]
+    Trousers,
+    /// A skirt to just above the knees, over bare legs.
+    Skirt,
+}
+
+impl Outfit {
+    /// Both, in index order.
+    pub const ALL: [Outfit; 2] = [Outfit::Trousers, Outfit::Skirt];
 }
 
 /// Level of detail.
@@ -247,9 +265,14 @@ pub fn bind_input<'a>(
     }
 }
 
-/// The three levels of detail of one body.
+/// The three levels of detail of one body in trousers.
 pub fn build_lods(input: &BindInput) -> [BodyMesh; 3] {
-    Lod::ALL.map(|lod| build(input, lod))
+    build_dressed_lods(input, Outfit::Trousers)
+}
+
+/// The three levels of detail of one body wearing `outfit`.
+pub fn build_dressed_lods(input: &BindInput, outfit: Outfit) -> [BodyMesh; 3] {
+    Lod::ALL.map(|lod| build_dressed(input, lod, outfit))
 }
 
 #[cfg(test)]

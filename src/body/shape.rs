@@ -3,7 +3,7 @@
 use glam::Vec3;
 
 use super::loft::{Path, Station, Tube};
-use super::{BindInput, BodyMesh, Lod, Region, Weights};
+use super::{BindInput, BodyMesh, Lod, Outfit, Region, Weights};
 use crate::motion::Side;
 
 /// In which levels of detail a ring appears.
@@ -124,8 +124,13 @@ struct Frame {
     forward: Vec3,
 }
 
-/// Builds the body mesh of `input` at one level of detail.
+/// Builds the body mesh of `input` at one level of detail, in trousers.
 pub fn build(input: &BindInput, lod: Lod) -> BodyMesh {
+    build_dressed(input, lod, Outfit::Trousers)
+}
+
+/// Builds the body mesh of `input` at one level of detail, wearing `outfit`.
+pub fn build_dressed(input: &BindInput, lod: Lod, outfit: Outfit) -> BodyMesh {
     let skel = input.skeleton;
     let j = input.joints;
     let p = &input.pose.positions;
@@ -147,8 +152,9 @@ pub fn build(input: &BindInput, lod: Lod) -> BodyMesh {
 
     let mut mesh = BodyMesh::default();
     trunk(input, lod, &frame, &m, top, &mut mesh);
+    let hem = (outfit == Outfit::Skirt).then(|| skirt(input, lod, &frame, &m, &mut mesh));
     for side in Side::BOTH {
-        leg(input, side, lod, &frame, &m, &mut mesh);
+        leg(input, side, lod, &frame, &m, hem, &mut mesh);
         arm(input, side, lod, &frame, &m, &mut mesh);
     }
     for f in &feet {
@@ -358,7 +364,94 @@ fn stations(
         .collect()
 }
 
-fn leg(input: &BindInput, side: Side, lod: Lod, fr: &Frame, m: &Measures, mesh: &mut BodyMesh) {
+/// The height of a skirt's hem over the knees: this share of the thighs' length below the hips.
+const HEM_DOWN_THIGH: f32 = 0.82;
+
+/// A skirt: a tube from the waist to just above the knees, flaring over the hips and thighs,
+/// its vertices bound by where they are (not per ring): near the waist to the pelvis, towards
+/// the hem more and more to the thighs, each vertex to the thigh on its side (both alike at the
+/// front and back), so the hem follows the legs as they swing. At the low level of detail it is
+/// left out (the legs' colours still show it). Returns the hem's height (the legs below it are
+/// bare).
+fn skirt(input: &BindInput, lod: Lod, fr: &Frame, m: &Measures, mesh: &mut BodyMesh) -> f32 {
+    let j = input.joints;
+    let p = &input.pose.positions;
+    let hips = 0.5 * (p[j.left.hip] + p[j.right.hip]);
+    let knees = 0.5 * (p[j.left.knee] + p[j.right.knee]);
+    let (tr, hh, k) = (m.thigh, m.hip_half, m.k);
+    let drop = (p[j.pelvis].y - hips.y).max(0.03 * k);
+    let waist = Vec3::new(hips.x, p[j.pelvis].y + 0.06 * k, hips.z);
+    let hem = hips.y + HEM_DOWN_THIGH * (knees.y - hips.y);
+    if lod == Lod::Low {
+        return hem;
+    }
+    let down = waist.y - hem;
+    let rings = [
+        // (height below the waist as a share of the skirt's length, lateral, fore-aft,
+        // forward shift, levels)
+        (0.0, hh + 0.75 * tr, 1.02 * tr, -0.05 * tr, H | M),
+        (0.2, hh + 1.0 * tr, 1.25 * tr, -0.08 * tr, H),
+        (0.4, hh + 1.12 * tr, 1.45 * tr, -0.06 * tr, H | M),
+        (0.7, hh + 1.25 * tr, 1.7 * tr, -0.02 * tr, H),
+        (1.0, hh + 1.35 * tr, 1.9 * tr, 0.0, H | M),
+    ];
+    let stations: Vec<Station> = rings
+        .iter()
+        .filter(|r| r.4 & mask(lod) != 0)
+        .map(|&(f, a, b, fwd, _)| {
+            // Centred on the thighs below the hips (a bind pose's thighs may lean).
+            let y = waist.y - f * down;
+            let t = ((hips.y - y) / (hips.y - knees.y).max(1e-3)).clamp(0.0, 1.0);
+            let on = |s: Side| {
+                let sj = j.side(s);
+                p[sj.hip] + (p[sj.knee] - p[sj.hip]) * t
+            };
+            let axis = 0.5 * (on(Side::Left) + on(Side::Right));
+            let c = Vec3::new(axis.x, y, axis.z) + fr.forward * fwd;
+            Station::new(c, -Vec3::Y, fr.lateral, a, b, Weights::one(j.pelvis))
+        })
+        .collect();
+    let first = mesh.positions.len();
+    let (n, _) = sides(lod, true, false);
+    Tube {
+        stations,
+        sides: n,
+        caps: (0.02 * k, 0.01 * k),
+        cap_rings: 0,
+        region: &|_, _| Region::Bottom,
+    }
+    .build_into(mesh);
+    let wide = hh + 1.35 * tr;
+    let thighs = [j.left.hip, j.right.hip];
+    for i in first..mesh.positions.len() {
+        let v = mesh.positions[i];
+        // 0 at the waist, 1 at the hem; the thighs take over from the hips to a little below
+        // the crotch.
+        let depth = ((waist.y - v.y) / down).clamp(0.0, 1.0);
+        let crotch = (drop + 0.35 * tr + (waist.y - p[j.pelvis].y)) / down;
+        let legs = smooth((depth - 0.3 * crotch) / (1.5 * crotch));
+        let left = smooth(0.5 + (v - hips).dot(fr.lateral) / wide);
+        mesh.weights[i] = Weights::from_pairs(
+            &[
+                (j.pelvis, 1.0 - legs),
+                (thighs[0], legs * left),
+                (thighs[1], legs * (1.0 - left)),
+            ],
+            j.pelvis,
+        );
+    }
+    hem
+}
+
+fn leg(
+    input: &BindInput,
+    side: Side,
+    lod: Lod,
+    fr: &Frame,
+    m: &Measures,
+    hem: Option<f32>,
+    mesh: &mut BodyMesh,
+) {
     let sj = input.joints.side(side);
     let p = &input.pose.positions;
     let lead = input
@@ -393,12 +486,25 @@ fn leg(input: &BindInput, side: Side, lod: Lod, fr: &Frame, m: &Measures, mesh: 
         .collect();
     let stations = stations(&chain, &knots, lod, fr, fr.lateral, 0.04);
     let (n, caps) = sides(lod, false, false);
+    // Under a skirt, bare below its hem; the colour changes well above it (at a ring, 11 cm
+    // above the hem at the clip's size), so a thigh swinging out at the hem shows skin.
+    let thigh_len = p[sj.hip].distance(p[sj.knee]);
+    let bare_below = hem.map_or(f32::NEG_INFINITY, |h| h + 0.3 * thigh_len);
+    let ring_heights: Vec<f32> = stations.iter().map(|s| s.centre.y).collect();
+    let region = |ki: f32, _: Vec3| {
+        let i = (ki.max(0.0).floor() as usize).min(ring_heights.len() - 1);
+        if ring_heights[i] < bare_below {
+            Region::Skin
+        } else {
+            Region::Bottom
+        }
+    };
     Tube {
         stations,
         sides: n,
         caps: (0.5 * tr, 0.3 * tr),
         cap_rings: caps,
-        region: &|_, _| Region::Bottom,
+        region: &region,
     }
     .build_into(mesh);
 }

@@ -19,9 +19,9 @@ use bevy::transform::TransformSystems;
 
 use super::material::{BodyExtension, BodyLayout, BodyMaterial, SHADER_PATH, body_mesh};
 use super::{DECADE_COLOURS, DebugDraw, DebugDrawPlugin, decade_index, drawn_age};
-use crate::body::look::Look;
+use crate::body::look::{Look, outfit_of};
 use crate::body::skinning::{self, BindPose, HEADER, Root};
-use crate::body::{self, Lod};
+use crate::body::{self, Lod, Outfit};
 use crate::crowd::CrowdAgent;
 use crate::ecs::{AgeWalk, AgeWalkSystems, BaseClip, Walker, WalkerPose};
 
@@ -47,10 +47,10 @@ impl Default for LodDistances {
 #[derive(Debug)]
 pub struct ClipBody {
     revision: u32,
-    /// High, medium, low.
-    pub meshes: [Handle<Mesh>; 3],
-    /// Triangles per level.
-    pub triangles: [usize; 3],
+    /// Per [`Outfit`] (trousers, skirt): high, medium, low.
+    pub meshes: [[Handle<Mesh>; 3]; 2],
+    /// Triangles per outfit and level.
+    pub triangles: [[usize; 3]; 2],
     bind: BindPose,
 }
 
@@ -118,6 +118,7 @@ impl AgentBones {
 pub struct Body {
     clip: (AssetId<BaseClip>, u32),
     lod: Lod,
+    outfit: Outfit,
     decade: usize,
     look: [Vec4; 5],
     by_age: [Vec4; 5],
@@ -242,7 +243,12 @@ type BodyAgent<'a> = (
     Option<&'a Body>,
 );
 
-fn look_of(e: Entity, walk: &AgeWalk, crowd: Option<&CrowdAgent>) -> ([Vec4; 5], [Vec4; 5], usize) {
+/// An agent's colours, its colours by age, its decade and what it wears.
+fn look_of(
+    e: Entity,
+    walk: &AgeWalk,
+    crowd: Option<&CrowdAgent>,
+) -> ([Vec4; 5], [Vec4; 5], usize, Outfit) {
     let age = drawn_age(walk, crowd);
     let seed = crowd.map_or(e.to_bits(), |c| c.index as u64 ^ 0xA6E_0000);
     let sex = crowd.map(|c| c.sex).or(walk.age().and_then(|a| a.sex));
@@ -252,7 +258,15 @@ fn look_of(e: Entity, walk: &AgeWalk, crowd: Option<&CrowdAgent>) -> ([Vec4; 5],
         look.linear(),
         look.with_clothes(DECADE_COLOURS[decade]).linear(),
         decade,
+        outfit_of(seed, sex),
     )
+}
+
+fn outfit_index(outfit: Outfit) -> usize {
+    match outfit {
+        Outfit::Trousers => 0,
+        Outfit::Skirt => 1,
+    }
 }
 
 /// Gives every agent a body for its clip (a new one when the clip changes), a slot in the
@@ -283,15 +297,16 @@ fn attach_bodies(
         if fresh {
             let g = &base.generator;
             let pose = body::neutral_pose(g.base.skeleton(), g.deformer.reference());
-            let lods = body::build_lods(&body::bind_input(&g.base, &pose));
-            let triangles = [0, 1, 2].map(|i| lods[i].triangle_count());
-            let handles = lods.map(|m| meshes.add(body_mesh(&m)));
+            let input = body::bind_input(&g.base, &pose);
+            let lods = Outfit::ALL.map(|o| body::build_dressed_lods(&input, o));
+            let triangles = lods
+                .each_ref()
+                .map(|l| l.each_ref().map(|m| m.triangle_count()));
+            let handles = lods.map(|l| l.map(|m| meshes.add(body_mesh(&m))));
             info!(
-                "body for {}: {} / {} / {} triangles",
+                "body for {}: {:?} triangles (trousers, skirt; high, medium, low)",
                 base.source.display(),
-                triangles[0],
-                triangles[1],
-                triangles[2]
+                triangles
             );
             assets.clips.insert(
                 key.0,
@@ -313,17 +328,18 @@ fn attach_bodies(
             assets.capacity = (2 * assets.capacity).max(slot as usize + 1);
             grown = true;
         }
-        let (look, by_age, decade) = look_of(e, walk, crowd);
+        let (look, by_age, decade, outfit) = look_of(e, walk, crowd);
         let lod = old.map_or(Lod::Medium, |b| b.lod);
         commands.entity(e).insert((
             Body {
                 clip: key,
                 lod,
+                outfit,
                 decade,
                 look,
                 by_age,
             },
-            Mesh3d(assets.clips[&key.0].meshes[lod_index(lod)].clone()),
+            Mesh3d(assets.clips[&key.0].meshes[outfit_index(outfit)][lod_index(lod)].clone()),
             MeshMaterial3d(assets.material.clone()),
             MeshTag(slot),
             body_aabb(walker.scale()),
@@ -353,13 +369,31 @@ fn lod_index(lod: Lod) -> usize {
 /// Agents whose age may have changed.
 type AgeChanged = Or<(Changed<CrowdAgent>, Changed<AgeWalk>)>;
 
-fn recolour(mut agents: Query<(Entity, &AgeWalk, Option<&CrowdAgent>, &mut Body), AgeChanged>) {
-    for (e, walk, crowd, mut body) in &mut agents {
-        let (look, by_age, decade) = look_of(e, walk, crowd);
+fn recolour(
+    assets: Res<BodyAssets>,
+    mut agents: Query<
+        (
+            Entity,
+            &AgeWalk,
+            Option<&CrowdAgent>,
+            &mut Body,
+            &mut Mesh3d,
+        ),
+        AgeChanged,
+    >,
+) {
+    for (e, walk, crowd, mut body, mut mesh) in &mut agents {
+        let (look, by_age, decade, outfit) = look_of(e, walk, crowd);
         if decade != body.decade || look != body.look {
             body.look = look;
             body.by_age = by_age;
             body.decade = decade;
+        }
+        if outfit != body.outfit
+            && let Some(clip) = assets.clips.get(&body.clip.0)
+        {
+            body.outfit = outfit;
+            mesh.0 = clip.meshes[outfit_index(outfit)][lod_index(body.lod)].clone();
         }
     }
 }
@@ -394,7 +428,7 @@ fn choose_lod(
             && let Some(clip) = assets.clips.get(&body.clip.0)
         {
             body.lod = lod;
-            mesh.0 = clip.meshes[lod_index(lod)].clone();
+            mesh.0 = clip.meshes[outfit_index(body.outfit)][lod_index(lod)].clone();
         }
     }
 }

@@ -154,13 +154,14 @@ fn counterflow_both_groups_get_through_the_corridor_in_lanes() {
     let overlap = run::overlaps(&out).share;
     assert!(overlap < 0.07, "{:.2} % overlapping", overlap * 100.0);
     // No ground point pops (second difference of a track over three frames, from the tracks):
-    // 17.7 mm at seed 1 since a start's stride growth is capped per swing and a gait state's
-    // cadence changes at a limited rate (17.5 before the heading's acceleration was bounded);
-    // 30.0 mm before (a start's stride taken up in the last frames of a swing; median of seeds
-    // 1-40 27.4 -> 17.6 mm).
+    // 9.9 mm at seed 1 since a stop turning into a turn on the spot late in a swing shrinks the
+    // landing step no faster than the swing lands it and a stop's steps never lengthen; 17.7
+    // mm before that (a start's stride growth already capped per swing, a gait state's cadence
+    // changing at a limited rate); 30.0 mm before those (a start's stride taken up in the last
+    // frames of a swing).
     let worst_jolt = run::jolts(&out).worst_m;
     assert!(
-        worst_jolt < 0.025,
+        worst_jolt < 0.014,
         "a ground point jolted {:.1} mm a frame per frame",
         worst_jolt * 1e3
     );

@@ -935,3 +935,75 @@ fn a_wish_swinging_side_to_side_turns_the_heading_back_at_a_bounded_acceleration
         );
     }
 }
+
+/// A stop that turns into a turn on the spot late in a swing shrinks the landing step no
+/// faster than the swing lands it, the rest over the next step: twelve young walkers asked to
+/// stop and face 2.5 rad away at different moments of the step, measured from their ground
+/// points (the root's translation). Before, the turn on the spot shrank the landing
+/// step over its last frames (the legs' factor 0.41 -> 0.16 in eight frames in the
+/// counterflow), the body carried on and stopped at touch-down: a second difference of the
+/// ground point of 12-19 mm a frame per frame in four of these seven (4.2-5.7 mm now).
+#[test]
+fn a_stop_turning_into_a_turn_on_the_spot_late_in_a_swing_lands_that_step_smoothly() {
+    use agewalk::motion::Side;
+    let (mut app, agents) = young_walkers_stopping(2);
+    for &(e, _) in &agents {
+        app.world_mut()
+            .get_mut::<WalkSteering>(e)
+            .unwrap()
+            .turn_rate = 2.0;
+    }
+    let mut trails = vec![Vec::new(); agents.len()];
+    let mut last_state = vec![GaitState::Walking; agents.len()];
+    // Agents whose turn on the spot began from a stop late in a swing.
+    let mut late = vec![false; agents.len()];
+    let cycle = shipped().cycle();
+    let report = common::run_watching_feet(&mut app, 500, |app, f| {
+        for (k, &(e, stop)) in agents.iter().enumerate() {
+            if f == stop {
+                let heading = app.world().get::<Walker>(e).unwrap().heading();
+                let mut steer = app.world_mut().get_mut::<WalkSteering>(e).unwrap();
+                steer.speed_factor = 0.0;
+                steer.desired_heading = Some(heading + 2.5);
+            }
+            let w = app.world().get::<Walker>(e).unwrap();
+            let state = w.gait_state();
+            if state == GaitState::Turning && last_state[k] == GaitState::Stopping {
+                late[k] |= Side::BOTH.into_iter().any(|side| {
+                    cycle
+                        .swing_progress(side, w.cycle_phase())
+                        .is_some_and(|p| p > 0.5)
+                });
+            }
+            last_state[k] = state;
+            if f >= stop {
+                let t = app.world().get::<Transform>(e).unwrap().translation;
+                trails[k].push(Vec3::new(t.x, 0.0, t.z));
+            }
+        }
+    });
+    let jolts: Vec<f32> = trails.iter().map(|t| max_second_difference(t)).collect();
+    println!(
+        "stop into a turn: late in a swing {late:?}, ground-point second differences (mm) {:.2?}",
+        jolts.iter().map(|j| j * 1e3).collect::<Vec<_>>()
+    );
+    assert!(
+        late.iter().filter(|l| **l).count() >= 3,
+        "only {} turns from a stop late in a swing",
+        late.iter().filter(|l| **l).count()
+    );
+    // (The others, 4.9-7.9 mm, jolt where the heading's turn while walking is braked at the
+    // end of the foot's turn, the body slowing: not this case, and the same before.)
+    for (k, j) in jolts.iter().enumerate().filter(|(k, _)| late[*k]) {
+        assert!(
+            *j <= 0.0065,
+            "agent {k}: the ground point jolted {:.2} mm a frame per frame",
+            j * 1e3
+        );
+    }
+    assert!(
+        report.worst_slide_m <= SLIDE_BOUND_M,
+        "slide {:.3} mm",
+        report.worst_slide_m * 1e3
+    );
+}

@@ -399,6 +399,10 @@ pub struct Walker {
     pub(crate) leg_rate: f32,
     /// The swinging foot's progress through its swing last frame (0 in double support).
     pub(crate) swing_seen: f32,
+    /// This swing's shrinking stride is capped to the swing's own pace, to its end whatever the
+    /// gait state becomes (set by a stop turning into a turn on the spot late in the swing;
+    /// see `follow_stride`).
+    pub(crate) swing_shrink_capped: bool,
     /// The last few wanted headings as directions (sin, cos), how many were seen since the
     /// wish began, and their mean (rad), which the heading follows.
     pub(crate) wish_recent: [Vec2; TURN_WISH_FRAMES],
@@ -456,6 +460,7 @@ impl Default for Walker {
             leg_scale: 1.0,
             leg_rate: 0.0,
             swing_seen: 0.0,
+            swing_shrink_capped: false,
             wish_recent: [Vec2::ZERO; TURN_WISH_FRAMES],
             wish_seen: 0,
             wish_mean: 0.0,

@@ -610,8 +610,10 @@ fn follow_wish(w: &mut Walker, desired: Option<f32>) -> Option<f32> {
 /// The legs' swing factor moved towards `stride` while one foot is planted and the other
 /// swings, along a smoothstep over the rest of that swing (so that it gets there by touch-down
 /// and the swinging foot's motion stays smooth), in a start growing at most as fast as a change
-/// of `MAX_START_STRIDE_GROWTH_PER_SWING` over the swing; in double support it is kept, so that the
-/// planted feet keep their distance. Before the first frame it takes `stride` at once.
+/// of `MAX_START_STRIDE_GROWTH_PER_SWING` over the swing, and in a swing landing as a stop turns
+/// into a turn on the spot shrinking at most as fast as `MAX_LANDING_SHRINK_PER_SWING` over it;
+/// in double support it is kept, so that the planted feet keep their distance. Before the first
+/// frame it takes `stride` at once.
 fn follow_stride(w: &mut Walker, cycle: &GaitCycle, phase: f32, stride: f32) {
     if !w.started {
         w.leg_scale = stride;
@@ -619,13 +621,19 @@ fn follow_stride(w: &mut Walker, cycle: &GaitCycle, phase: f32, stride: f32) {
     }
     let Some(swinging) = swinging_foot(cycle, phase) else {
         w.swing_seen = 0.0;
+        w.swing_shrink_capped = false;
         return;
     };
     let change = match cycle.swing_progress(swinging, phase) {
         Some(p) => {
             let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
             // A new swing begins at 0 (also when no double support was seen between).
-            let from = if p >= w.swing_seen { w.swing_seen } else { 0.0 };
+            let from = if p >= w.swing_seen {
+                w.swing_seen
+            } else {
+                w.swing_shrink_capped = false;
+                0.0
+            };
             let (h0, h1) = (smooth(from), smooth(p));
             w.swing_seen = p;
             let k = if h0 < 1.0 {
@@ -644,11 +652,25 @@ fn follow_stride(w: &mut Walker, cycle: &GaitCycle, phase: f32, stride: f32) {
             // walking or for a shorter stride: capped there too, the gait lagged the avoidance
             // model's speeds and the counterflow jammed on 6 of 40 seeds (2 without the cap),
             // the bottleneck's walkers pressed on into the walls.
-            let grow = (stride - w.leg_scale) * k;
-            if w.gait == GaitState::Starting {
-                grow.min((h1 - h0).max(0.0) * MAX_START_STRIDE_GROWTH_PER_SWING)
+            // A stop that turns into a turn on the spot late in a swing (`swing_landed`
+            // false) shrank the landing step over that swing's last frames: the stance leg,
+            // straightening that fast, drew the body back over the planted foot at up to 15 mm
+            // a frame, stopping at touch-down (the worst jolts left in every scenario). There
+            // the shorter stride is taken up at most as fast, the rest over the next swing,
+            // to the swing's end whatever the state becomes (a start called at its last
+            // frame took up what was left in one: 57 mm).
+            let change = (stride - w.leg_scale) * k;
+            let share = (h1 - h0).max(0.0);
+            w.swing_shrink_capped |= w.gait == GaitState::Turning && !w.swing_landed;
+            let change = if w.swing_shrink_capped {
+                change.max(-share * MAX_LANDING_SHRINK_PER_SWING)
             } else {
-                grow
+                change
+            };
+            if w.gait == GaitState::Starting {
+                change.min(share * MAX_START_STRIDE_GROWTH_PER_SWING)
+            } else {
+                change
             }
         }
         // A foot whose stance is not one interval: over about a swing's time.
@@ -681,6 +703,10 @@ const CADENCE_RATE_PER_S: f32 = 2.0;
 /// The largest growth of [`Walker::leg_scale`] over one swing of a start, taken up along the
 /// swing's smoothstep (see `follow_stride`).
 const MAX_START_STRIDE_GROWTH_PER_SWING: f32 = 1.0;
+
+/// The largest shrink of [`Walker::leg_scale`] over a swing that lands as a stop turns into a
+/// turn on the spot, taken up along the swing's smoothstep (see `follow_stride`).
+const MAX_LANDING_SHRINK_PER_SWING: f32 = 1.0;
 
 fn wrap_angle(a: f32) -> f32 {
     crate::locomotion::wrap_angle(if a.is_finite() { a } else { 0.0 })
@@ -1032,12 +1058,20 @@ fn animate_group(
             w.leg_scale = (w.leg_scale + w.leg_rate).max(0.0);
             stride = w.leg_scale;
             // The swing's progress is still followed (`follow_stride` goes on from it).
-            w.swing_seen = swinging_foot(cycle, at)
+            let seen = swinging_foot(cycle, at)
                 .and_then(|side| cycle.swing_progress(side, at))
                 .unwrap_or(0.0);
+            w.swing_shrink_capped &= seen >= w.swing_seen;
+            w.swing_seen = seen;
         } else {
             if w.gait == GaitState::Starting && !w.first_step_landed {
                 stride = stride.min(FIRST_STEP_STRIDE);
+            }
+            // Stopping or turning on the spot, the steps only shorten: a start called off late
+            // in a swing (its stride still held back by the start's cap) and turned into a
+            // turn on the spot lengthened the landing step 0.22 -> 0.34 in a frame (28 mm).
+            if matches!(w.gait, GaitState::Stopping | GaitState::Turning) {
+                stride = stride.min(w.leg_scale);
             }
             let before = w.leg_scale;
             follow_stride(w, cycle, at, stride);

@@ -10,8 +10,9 @@
 //! from the skeleton's bone lengths (hip and shoulder spans, thigh and upper-arm lengths) and its
 //! standing height. A body in a skirt ([`Outfit::Skirt`]) has one more tube, from the waist to
 //! just above the knees, each of its vertices bound to the pelvis near the waist and to the
-//! thigh on its side towards the hem (both thighs at the front and back), over bare legs. Each ring of a tube is bound to the joint that drives its bone, blended with
-//! the next bone's joint near a joint (at most two, always ≤ 4 bones a vertex, weights summing
+//! thigh on its side towards the hem (both thighs at the front and back), over bare legs. Each
+//! ring of a tube is bound to the joint that drives its bone, blended with the next bone's
+//! joint near a joint (at most two, always ≤ 4 bones a vertex, weights summing
 //! to 1). Every vertex has a [`Region`] (skin, hair, top, trousers, shoes) that the renderer
 //! colours per agent.
 //!

@@ -423,12 +423,13 @@ fn skirt(input: &BindInput, lod: Lod, fr: &Frame, m: &Measures, mesh: &mut BodyM
     .build_into(mesh);
     let wide = hh + 1.35 * tr;
     let thighs = [j.left.hip, j.right.hip];
+    // The crotch's depth below the waist, as a share of the skirt's length.
+    let crotch = (drop + 0.35 * tr + (waist.y - p[j.pelvis].y)) / down;
     for i in first..mesh.positions.len() {
         let v = mesh.positions[i];
         // 0 at the waist, 1 at the hem; the thighs take over from the hips to a little below
         // the crotch.
         let depth = ((waist.y - v.y) / down).clamp(0.0, 1.0);
-        let crotch = (drop + 0.35 * tr + (waist.y - p[j.pelvis].y)) / down;
         let legs = smooth((depth - 0.3 * crotch) / (1.5 * crotch));
         let left = smooth(0.5 + (v - hips).dot(fr.lateral) / wide);
         mesh.weights[i] = Weights::from_pairs(

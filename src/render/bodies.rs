@@ -54,6 +54,17 @@ pub struct ClipBody {
     bind: BindPose,
 }
 
+impl ClipBody {
+    /// The mesh an agent wearing `outfit` is drawn with at `lod`.
+    pub fn mesh(&self, outfit: Outfit, lod: Lod) -> Handle<Mesh> {
+        let o = match outfit {
+            Outfit::Trousers => 0,
+            Outfit::Skirt => 1,
+        };
+        self.meshes[o][lod_index(lod)].clone()
+    }
+}
+
 /// Shared assets of the bodies: the material, the agents' buffer and each clip's meshes.
 #[derive(Resource, Debug)]
 pub struct BodyAssets {
@@ -262,13 +273,6 @@ fn look_of(
     )
 }
 
-fn outfit_index(outfit: Outfit) -> usize {
-    match outfit {
-        Outfit::Trousers => 0,
-        Outfit::Skirt => 1,
-    }
-}
-
 /// Gives every agent a body for its clip (a new one when the clip changes), a slot in the
 /// agents' buffer and its look; grows the buffer when the slots or a skeleton outgrow it.
 #[allow(clippy::too_many_arguments)]
@@ -339,7 +343,7 @@ fn attach_bodies(
                 look,
                 by_age,
             },
-            Mesh3d(assets.clips[&key.0].meshes[outfit_index(outfit)][lod_index(lod)].clone()),
+            Mesh3d(assets.clips[&key.0].mesh(outfit, lod)),
             MeshMaterial3d(assets.material.clone()),
             MeshTag(slot),
             body_aabb(walker.scale()),
@@ -393,7 +397,7 @@ fn recolour(
             && let Some(clip) = assets.clips.get(&body.clip.0)
         {
             body.outfit = outfit;
-            mesh.0 = clip.meshes[outfit_index(outfit)][lod_index(body.lod)].clone();
+            mesh.0 = clip.mesh(outfit, body.lod);
         }
     }
 }
@@ -428,7 +432,7 @@ fn choose_lod(
             && let Some(clip) = assets.clips.get(&body.clip.0)
         {
             body.lod = lod;
-            mesh.0 = clip.meshes[outfit_index(body.outfit)][lod_index(lod)].clone();
+            mesh.0 = clip.mesh(body.outfit, lod);
         }
     }
 }

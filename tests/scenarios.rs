@@ -168,6 +168,33 @@ fn counterflow_both_groups_get_through_the_corridor_in_lanes() {
     assert!(report.passed(), "{report}");
 }
 
+/// 50 agents through a 1 m door: everybody through in 60 s, no centre over a wall, feet
+/// planted, from the tracks. Seeds 6, 29 and 34 each had one centre cross a wall's line beside
+/// a door post until 2026-12-24 (a turn, on the spot or while slowing, swung a body pressed
+/// against the post over it: `crowd::wall_turn`); 29 and 34 also jammed once the turn took
+/// the long way round (18 and 47 of 50 through), until one pressed against another side by
+/// side no longer counted as ahead of it (`SpeedModel::overlap_ahead`). These runs are chaotic
+/// (docs/CROWD.md): the seeds stand for the rates measured over seeds 1–80.
+#[test]
+fn bottleneck_everybody_goes_through_the_door_and_no_body_crosses_a_post() {
+    for seed in [6, 29, 34] {
+        let options = ScenarioOptions {
+            seed,
+            ..ScenarioOptions::default()
+        };
+        let (out, report) = walk(ScenarioKind::Bottleneck, options, 0);
+        let through = out
+            .tracks
+            .iter()
+            .filter(|t| t.last().unwrap().x > 0.0)
+            .count();
+        assert_eq!(through, 50, "seed {seed}: {through} of 50 through");
+        let walls = run::wall_contacts(&out);
+        assert_eq!(walls.crossings, 0, "seed {seed}: {walls:?}");
+        assert!(report.passed(), "seed {seed}: {report}");
+    }
+}
+
 #[test]
 fn rimea7_each_age_walks_at_its_free_speed_in_the_norms_ratios() {
     let (_, report) = walk(ScenarioKind::Rimea7, ScenarioOptions::default(), 0);

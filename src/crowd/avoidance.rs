@@ -89,6 +89,16 @@ pub struct SpeedModel {
     /// neighbours within `cutoff` count. Followers and oncoming walkers are not crossing: the
     /// ring's speeds stayed within 3 % of Weidmann's at 2 and 3 /m² (docs/CROWD.md).
     pub crossing_horizon_s: f32,
+    /// A neighbour the agent's body overlaps limits its spacing only if it is ahead by more
+    /// than this cosine of the angle from the walking line (ours; the model's rule takes any
+    /// neighbour in the corridor with `(xⱼ − xᵢ)·e ≥ 0`). Two bodies pressed together side by
+    /// side each saw the other "ahead" (at 89.9°) with a spacing below zero, so neither could
+    /// walk on, in any direction but back: at a door the crowd jammed behind such a pair
+    /// (bottleneck seed 29: 18 of 50 through in 60 s). Walking on beside one it overlaps
+    /// deepens the overlap no faster than this share of the speed. 0.2 (78°); 0.5 let the
+    /// share of agent-frames overlapping by over 100 mm double in the bottleneck and
+    /// counterflow.
+    pub overlap_ahead: f32,
 }
 
 impl Default for SpeedModel {
@@ -109,6 +119,7 @@ impl Default for SpeedModel {
             oncoming_horizon_s: 4.0,
             keep_right: 30f32.to_radians(),
             crossing_horizon_s: 2.0,
+            overlap_ahead: 0.2,
         }
     }
 }
@@ -633,6 +644,10 @@ impl Avoidance {
             if d.dot(left).abs() > l {
                 return;
             }
+            // Overlapping, one beside barely ahead does not block: see `overlap_ahead`.
+            if d.length_squared() < l * l && d.dot(direction) < model.overlap_ahead * d.length() {
+                return;
+            }
             let closing = (me.velocity - agents[j].velocity).dot(direction).max(0.0);
             spacing = spacing.min(d.length() - l - closing * model.anticipation_s);
         });
@@ -777,6 +792,37 @@ mod tests {
         agents[1].position = Vec2::new(1.2, -0.5);
         a.wishes(&model, &agents, &Walls::default(), &mut out);
         assert!(out[0].speed > 1.25, "{:?}", out[0]);
+    }
+
+    #[test]
+    fn one_pressed_against_it_side_by_side_does_not_block_it_but_one_ahead_does() {
+        // The spacing alone: no repulsion turning the direction, no alternatives.
+        let model = SpeedModel {
+            neighbour_strength: 0.0,
+            step_turn: 0.0,
+            oncoming_horizon_s: 0.0,
+            crossing_horizon_s: 0.0,
+            ..SpeedModel::default()
+        };
+        // Bodies 0.26 apart (overlapping by 80 mm), the other a hair ahead of abeam (89°).
+        let beside = [ped(0.0, 0.0, Vec2::X), ped(0.005, 0.26, Vec2::X)];
+        let mut a = Avoidance::default();
+        let mut out = Vec::new();
+        a.wishes(&model, &beside, &Walls::default(), &mut out);
+        assert_eq!(out[0].speed, 1.3, "{:?}", out[0]);
+        assert_eq!(out[1].speed, 1.3, "{:?}", out[1]);
+        // By the model's own rule (anyone in the corridor with (xj - xi)·e >= 0) the first
+        // sees the other ahead, 80 mm too close, and stands: two such stood at a door for 40 s.
+        let strict = SpeedModel {
+            overlap_ahead: 0.0,
+            ..model
+        };
+        a.wishes(&strict, &beside, &Walls::default(), &mut out);
+        assert_eq!(out[0].speed, 0.0, "{:?}", out[0]);
+        // Overlapping and ahead (30° off the line), it blocks as before.
+        let ahead = [ped(0.0, 0.0, Vec2::X), ped(0.26, 0.15, Vec2::X)];
+        a.wishes(&model, &ahead, &Walls::default(), &mut out);
+        assert_eq!(out[0].speed, 0.0, "{:?}", out[0]);
     }
 
     #[test]

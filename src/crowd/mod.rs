@@ -16,7 +16,9 @@
 //! (age) speed, and the walk meets the speed by shortening its steps and slowing its cadence
 //! together ([`WalkSteering::speed_factor`]), stopping on both feet in a jam. Walls are
 //! segments ([`geometry`]); routes are waypoints ([`route`]). The stance lock makes the travel,
-//! so the feet stay planted whatever the model asks.
+//! so the feet stay planted whatever the model asks; since the walk turns about its planted
+//! foot, the heading it is given beside a wall turns it the way that keeps the body off the
+//! wall ([`wall_turn`]).
 
 pub mod avoidance;
 pub mod geometry;
@@ -26,6 +28,7 @@ pub mod run;
 pub mod scenario;
 pub mod separation;
 pub mod soak;
+pub mod wall_turn;
 
 use bevy::prelude::*;
 use glam::Vec2;
@@ -38,7 +41,7 @@ pub use route::{Destination, Route};
 pub use separation::SEPARATION_RADIUS_M;
 
 use crate::age::Sex;
-use crate::ecs::{AgeSpec, AgeWalk, AgeWalkSystems, WalkSteering, Walker};
+use crate::ecs::{AgeSpec, AgeWalk, AgeWalkSystems, WalkSteering, Walker, WalkerPose};
 
 /// Decades of the age mix: 20s, 30s, … 90s.
 pub const DECADES: [u32; 8] = [20, 30, 40, 50, 60, 70, 80, 90];
@@ -450,6 +453,7 @@ type SteeredAgent<'a> = (
     &'a Transform,
     Option<&'a mut CrowdAgent>,
     Option<&'a mut Goal>,
+    Option<&'a WalkerPose>,
 );
 
 /// The unit direction an agent at `p` wants: along its [`Goal`], or to its plaza goal (a new
@@ -515,7 +519,7 @@ pub fn steer(
         positions.clear();
         facings.clear();
         goals.clear();
-        for (walker, _, transform, crowd, goal) in &mut agents {
+        for (walker, _, transform, crowd, goal, _) in &mut agents {
             let p = Vec2::new(transform.translation.x, transform.translation.z);
             let target = p + wanted_direction(p, goal, crowd, &config);
             positions.push(p);
@@ -536,7 +540,7 @@ pub fn steer(
         return;
     }
     peds.clear();
-    for (walker, _, transform, crowd, goal) in &mut agents {
+    for (walker, _, transform, crowd, goal, _) in &mut agents {
         let p = Vec2::new(transform.translation.x, transform.translation.z);
         let desired = wanted_direction(p, goal, crowd, &config);
         // Before its first frame an agent's free speed is unknown: a typical one stands in.
@@ -574,7 +578,7 @@ pub fn steer(
     );
     let (model, walls, avoid, all) = (&dynamics.model, &dynamics.walls, &*avoidance, &*peds);
     in_parallel(wishes, |i| avoid.wish(model, all, walls, i));
-    for ((walker, mut steering, ..), (wish, ped)) in
+    for ((walker, mut steering, .., pose), (wish, ped)) in
         agents.iter_mut().zip(wishes.iter().zip(peds.iter()))
     {
         steering.turn_rate = dynamics.turn_rate;
@@ -584,7 +588,25 @@ pub fn steer(
             steering.desired_heading = None;
             continue;
         }
-        steering.desired_heading = Some(wish.direction.x.atan2(wish.direction.y));
+        let heading = wish.direction.x.atan2(wish.direction.y);
+        // The walk turns about its planted foot: beside a wall, the way it turns matters.
+        let pivot = pose
+            .filter(|_| walker.gait_state() == crate::ecs::GaitState::Turning)
+            .and_then(|p| p.planted[p.pivot? as usize])
+            .map(|(_, at)| Vec2::new(at.x, at.z));
+        steering.desired_heading = Some(if walker.is_started() {
+            wall_turn::heading_off_walls(
+                walls,
+                ped.position,
+                ped.radius,
+                walker.speed(),
+                walker.heading(),
+                heading,
+                pivot,
+            )
+        } else {
+            heading
+        });
         let free = walker.free_speed();
         steering.speed_factor = if free > 0.0 {
             (wish.speed / free).clamp(0.0, 1.0)

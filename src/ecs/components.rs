@@ -128,12 +128,17 @@ pub const SPEED_FACTOR_RANGE: (f32, f32) = (0.0, 1.5);
 
 /// Below this wanted speed (m/s) a walker stops and stands on both feet: no gait holds a walk
 /// much slower (healthy walking has been recorded down to 0.14–0.28 m/s; most norms start at
-/// 0.6 m/s).
-pub const STOP_SPEED_MPS: f32 = 0.15;
+/// 0.6 m/s), but a dense crowd shuffles on at about this speed: Weidmann's (1993) curve has
+/// 0.16 m/s at 4 persons/m² and 0.09 at 4.5, which a crowd that stands below 0.15 m/s meets
+/// only by stop and go. 0.12 since 2026-12-24 (was 0.15, and 0.2 before 2026-12-22); see
+/// docs/CROWD.md, "The stop at 0.12 m/s".
+pub const STOP_SPEED_MPS: f32 = 0.12;
 
 /// A standing walker starts again above this wanted speed (m/s), a little above
-/// [`STOP_SPEED_MPS`] so that it does not start and stop by turns.
-pub const START_SPEED_MPS: f32 = 0.25;
+/// [`STOP_SPEED_MPS`] so that it does not start and stop by turns. 0.2 since 2026-12-24 (was
+/// 0.25): a standing agent waited for a gap ahead that allowed it (0.25 m at the model's time
+/// gap of 1 s), which in a door's crowd came rarely.
+pub const START_SPEED_MPS: f32 = 0.2;
 
 /// A walker that is not walking (stopping or standing) and must face more than this far
 /// (radians, about 17°) from where it faces turns on the spot: [`GaitState::Turning`]. (0.5

@@ -164,7 +164,7 @@ fn main() -> AppExit {
             frames: args.frames,
         });
     }
-    if !args.no_overlay && !args.offscreen {
+    if !args.no_overlay {
         app.add_plugins(OverlayPlugin);
     }
     if args.boxes {

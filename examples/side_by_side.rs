@@ -10,8 +10,7 @@
 //!
 //! `--offscreen` renders without a window (a machine with a GPU and no display, or software
 //! Vulkan): into an image that `--screenshot` saves, else it times `--frames` frames. The labels
-//! are drawn by egui, which needs a window: offscreen the figures stand unlabelled, in the order
-//! above, left to right.
+//! (egui) are drawn into that image too.
 
 use std::path::PathBuf;
 
@@ -62,10 +61,9 @@ fn main() -> AppExit {
         args.offscreen,
         args.frames,
     );
-    if !args.offscreen {
-        app.add_plugins(EguiPlugin::default())
-            .add_systems(EguiPrimaryContextPass, labels);
-    }
+    // Offscreen too: egui's context goes with the first camera, whose target is the image.
+    app.add_plugins(EguiPlugin::default())
+        .add_systems(EguiPrimaryContextPass, labels);
     app.insert_resource(ClearColor(Color::srgb(0.9, 0.9, 0.88)))
         .add_plugins((AgeWalkPlugin::default(), BodyPlugin, FreeCameraPlugin))
         .add_plugins(ScreenshotPlugin)

@@ -5,6 +5,8 @@
 //! the model's agents across threads).
 //!
 //! - `crowd_steer/speed_model/N`: index the agents and compute every wish;
+//! - `crowd_steer/speed_model_plaza/N`: the same keeping clear of neighbours closing in beside
+//!   (`SpeedModel::keep_clear_gap`, the plaza's and the demo's);
 //! - `crowd_steer/separation/N`: the former rule (grid, separation, look-ahead, tempo cut);
 //! - `crowd_steer/speed_model_dense/N`: the model at 2 persons/m², the ring's middle density;
 //! - `crowd_steer/speed_model_avm/N`, `crowd_steer/speed_model_avm_dense/N`: the same with the
@@ -21,8 +23,8 @@ use std::time::Duration;
 
 use agewalk::crowd::separation::SeparationRule;
 use agewalk::crowd::{
-    Avoidance, BODY_RADIUS_M, CrowdConfig, Pedestrian, Repulsion, SpeedModel, Walls,
-    plaza_obstacles,
+    Avoidance, BODY_RADIUS_M, CrowdConfig, PLAZA_KEEP_CLEAR_GAP_M, Pedestrian, Repulsion,
+    SpeedModel, Walls, plaza_obstacles,
 };
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::Vec2;
@@ -76,8 +78,14 @@ fn steering(c: &mut Criterion) {
             crossing_horizon_s: 0.0,
             ..model
         };
+        // The plaza's: keeping clear of neighbours closing in beside.
+        let plaza = SpeedModel {
+            keep_clear_gap: PLAZA_KEEP_CLEAR_GAP_M,
+            ..model
+        };
         for (name, m) in [
             ("speed_model", &model),
+            ("speed_model_plaza", &plaza),
             ("speed_model_no_lookahead", &straight),
             ("speed_model_no_crossing", &no_crossing),
         ] {

@@ -6,7 +6,7 @@
 //! - `agewalk soak [FILE.bvh] [--agents N] [--hours H | --minutes M]`: a long headless crowd run
 //!   that checks planted feet, bounds, accumulators and memory;
 //! - `agewalk scenario NAME [--agents N] [--density D] [--seconds T] [--seed S] [--model M]
-//!   [--record DIR]`:
+//!   [--steering S] [--record DIR]`:
 //!   a standard pedestrian scenario (rimea1, ring, rimea6, rimea7, counterflow, bottleneck,
 //!   plaza), its figures and whether its criterion holds.
 //!
@@ -155,6 +155,10 @@ struct ScenarioArgs {
     /// to the wanted way, away from where the neighbour will be). Default: the crate's.
     #[arg(long, value_name = "cfsm|avm", value_parser = parse_model)]
     model: Option<agewalk::crowd::Repulsion>,
+    /// The steering: `speed-model` (the collision-free speed model, the default) or
+    /// `separation` (the former rule, headings only and no walls: the plaza only).
+    #[arg(long, value_name = "speed-model|separation", value_parser = parse_steering)]
+    steering: Option<agewalk::crowd::Steering>,
     /// Write `DIR/trajectories.txt` (PedPy's format) and `DIR/agent_ID.bvh`.
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
@@ -264,6 +268,18 @@ fn main() -> ExitCode {
     }
 }
 
+/// `--steering speed-model|separation`.
+fn parse_steering(text: &str) -> Result<agewalk::crowd::Steering, String> {
+    match text {
+        "speed-model" => Ok(agewalk::crowd::Steering::SpeedModel),
+        "separation" => Ok(agewalk::crowd::Steering::Separation),
+        _ => Err(format!(
+            "--steering wants speed-model (the collision-free speed model) or separation (the \
+             former rule, plaza only); got {text:?}"
+        )),
+    }
+}
+
 /// `--model cfsm|avm` as the avoidance's neighbour repulsion.
 fn parse_model(text: &str) -> Result<agewalk::crowd::Repulsion, String> {
     match text {
@@ -316,6 +332,7 @@ fn scenario(args: &ScenarioArgs) -> Result<(), Failure> {
             seed: args.seed,
             ages,
             repulsion: args.model,
+            steering: args.steering,
         };
         let scene = scenario::build(args.name, &options).map_err(|e| e.to_string())?;
         let run_options = run::RunOptions {

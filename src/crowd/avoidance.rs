@@ -99,7 +99,23 @@ pub struct SpeedModel {
     /// share of agent-frames overlapping by over 100 mm double in the bottleneck and
     /// counterflow.
     pub overlap_ahead: f32,
+    /// Ours, 0 (off) here and [`PLAZA_KEEP_CLEAR_GAP_M`] in the plaza: a way of more progress
+    /// than the model's direction (see [`Avoidance::wish`]) is not taken if it closes faster
+    /// than the model's direction on a neighbour within this gap of touching (m). The model's
+    /// repulsion (range 0.1 m) turns an agent almost square away from a neighbour closing in
+    /// beside it; that way makes little progress, so the way straight to the goal was taken
+    /// instead and the two walked on side by side into each other (in the plaza 60 % of the
+    /// overlapping pair-frames were of walkers within 30° of one way). Off in the standard
+    /// scenarios: at the bottleneck's door it held back those pressing in from the side
+    /// (78 -> 73 of seeds 1-80 through in time, even with it only where few stood near and no
+    /// wall was close).
+    pub keep_clear_gap: f32,
 }
+
+/// [`SpeedModel::keep_clear_gap`] in the plaza (m): twice the repulsion's range, where it is
+/// as strong as the wish (8 · e⁻²). 0.1 m halved the plaza's overlaps, 0.2 m quartered them,
+/// 0.3 m no better.
+pub const PLAZA_KEEP_CLEAR_GAP_M: f32 = 0.2;
 
 impl Default for SpeedModel {
     fn default() -> SpeedModel {
@@ -120,6 +136,7 @@ impl Default for SpeedModel {
             keep_right: 30f32.to_radians(),
             crossing_horizon_s: 2.0,
             overlap_ahead: 0.2,
+            keep_clear_gap: 0.0,
         }
     }
 }
@@ -314,6 +331,10 @@ impl Avoidance {
         let wanted = direction;
         let facing_now = me.facing.normalize_or(wanted);
         let mut push = Vec2::ZERO;
+        // The neighbours within `keep_clear_gap` of touching (unit directions to them; the
+        // first four found).
+        let mut touching = [Vec2::ZERO; 4];
+        let mut touches = 0;
         self.for_each_near(me.position, |j| {
             if j == i {
                 return;
@@ -326,6 +347,13 @@ impl Avoidance {
             let dist = dist2.sqrt();
             let l = me.radius + agents[j].radius;
             let e = d / dist;
+            if model.keep_clear_gap > 0.0
+                && dist < l + model.keep_clear_gap
+                && touches < touching.len()
+            {
+                touching[touches] = e;
+                touches += 1;
+            }
             match model.repulsion {
                 Repulsion::Radial => {
                     let r = model.neighbour_strength * ((l - dist) / model.neighbour_range).exp();
@@ -437,6 +465,15 @@ impl Avoidance {
         ] {
             let d = off_walls(d);
             if d.dot(direction) > 0.999 {
+                continue;
+            }
+            // Not a way that closes on a neighbour within `keep_clear_gap` faster than the
+            // model's direction does: the repulsion turns the agent from them, and a way of
+            // more progress must not undo that.
+            if touching[..touches]
+                .iter()
+                .any(|&e| d.dot(e) > direction.dot(e).max(0.0))
+            {
                 continue;
             }
             let v = speed_along(d);
@@ -823,6 +860,48 @@ mod tests {
         let ahead = [ped(0.0, 0.0, Vec2::X), ped(0.26, 0.15, Vec2::X)];
         a.wishes(&model, &ahead, &Walls::default(), &mut out);
         assert_eq!(out[0].speed, 0.0, "{:?}", out[0]);
+    }
+
+    #[test]
+    fn keeping_clear_it_does_not_walk_on_into_one_closing_in_beside_it() {
+        // Both walk +x at 1.3 m/s side by side, 0.40 m apart (60 mm from touching); the first's
+        // goal lies 17° to its left, towards the other. The model's repulsion turns it almost
+        // square away (little progress), so without the rule the way straight to the goal is
+        // taken and it walks on into the other.
+        let walking = |x: f32, y: f32, desired: Vec2| Pedestrian {
+            velocity: Vec2::X * 1.3,
+            facing: Vec2::X,
+            ..ped(x, y, desired)
+        };
+        let pair = [
+            walking(0.0, 0.0, Vec2::new(1.0, 0.3).normalize()),
+            walking(0.0, 0.40, Vec2::X),
+        ];
+        let towards_other = Vec2::Y;
+        let mut a = Avoidance::default();
+        let mut out = Vec::new();
+        a.wishes(&SpeedModel::default(), &pair, &Walls::default(), &mut out);
+        assert!(
+            out[0].direction.dot(towards_other) > 0.2 && out[0].speed > 1.0,
+            "without the rule it closes in: {:?}",
+            out[0]
+        );
+        let clear = SpeedModel {
+            keep_clear_gap: PLAZA_KEEP_CLEAR_GAP_M,
+            ..SpeedModel::default()
+        };
+        a.wishes(&clear, &pair, &Walls::default(), &mut out);
+        assert!(
+            out[0].direction.dot(towards_other) <= 0.0 && out[0].speed > 1.0,
+            "keeping clear it walks on without closing in: {:?}",
+            out[0]
+        );
+        // Beyond the gap (0.6 m apart) the rule changes nothing.
+        let apart = [pair[0], walking(0.0, 0.6, Vec2::X)];
+        a.wishes(&clear, &apart, &Walls::default(), &mut out);
+        let kept = out[0];
+        a.wishes(&SpeedModel::default(), &apart, &Walls::default(), &mut out);
+        assert_eq!(kept, out[0]);
     }
 
     #[test]

@@ -34,7 +34,8 @@ use bevy::prelude::*;
 use glam::Vec2;
 
 pub use avoidance::{
-    Avoidance, BODY_RADIUS_M, Pedestrian, Repulsion, SpeedModel, Wish, weidmann_ratio,
+    Avoidance, BODY_RADIUS_M, PLAZA_KEEP_CLEAR_GAP_M, Pedestrian, Repulsion, SpeedModel, Wish,
+    weidmann_ratio,
 };
 pub use geometry::{Segment, Walls};
 pub use route::{Destination, Route};
@@ -341,14 +342,14 @@ pub fn populate(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Steering {
     /// The former rule ([`separation`]): headings only (separation and look-ahead) and a
-    /// cadence cut when someone is close ahead; no walls, never stops. The plaza's default:
-    /// the speed model keeps the plaza's feet too, but lets agents closer (see
-    /// `docs/CROWD.md`, "Steering modes").
-    #[default]
+    /// cadence cut when someone is close ahead; no walls, never stops. Kept to compare with
+    /// (`agewalk scenario plaza --steering separation`, the steering benchmark).
     Separation,
     /// The collision-free speed model ([`avoidance`]) with walls: a heading and a wanted
-    /// speed, which the walk meets by shorter, slower steps and by stopping. The scenarios use
-    /// it.
+    /// speed, which the walk meets by shorter, slower steps and by stopping. The default, in
+    /// the plaza (with [`SpeedModel::keep_clear_gap`] at [`PLAZA_KEEP_CLEAR_GAP_M`]) and in
+    /// the scenarios.
+    #[default]
     SpeedModel,
 }
 
@@ -369,8 +370,13 @@ pub struct CrowdDynamics {
 }
 
 impl Default for CrowdDynamics {
+    /// The plaza's: the speed model, keeping clear of neighbours closing in beside, and the
+    /// benches.
     fn default() -> CrowdDynamics {
-        let model = SpeedModel::default();
+        let model = SpeedModel {
+            keep_clear_gap: PLAZA_KEEP_CLEAR_GAP_M,
+            ..SpeedModel::default()
+        };
         CrowdDynamics {
             steering: Steering::default(),
             walls: Walls::new(
@@ -403,8 +409,8 @@ pub const CROWD_TURN_RATE: f32 = 2.0;
 
 /// The plaza's benches, 3 × 0.6 m, just outside the walking area at its edges (ground
 /// coordinates; centre, size, angle counter-clockwise): the demo draws them, the speed model
-/// (`Steering::SpeedModel`) avoids them. Outside, because the plaza's default steering (the
-/// separation rule) has no walls.
+/// (`Steering::SpeedModel`) avoids them. Outside, so that the former separation rule, which
+/// has no walls, walks the same plaza.
 pub fn plaza_benches(half_size: f32) -> Vec<(Vec2, Vec2, f32)> {
     let h = half_size + 2.0;
     let size = Vec2::new(3.0, 0.6);

@@ -88,8 +88,18 @@ impl Outcome {
 /// [`CrowdConfig`] (0 for the other scenarios) and its agents, each with a [`ScenarioAgent`]
 /// and a [`Goal`]. The world needs the [`CrowdPlugin`] and the walk plugin.
 pub fn spawn_scene(world: &mut World, scene: &Scene) {
-    let mut dynamics = CrowdDynamics::with_walls(scene.walls.clone());
+    // The plaza's dynamics are the demo's; the standard scenarios use the model's defaults.
+    let mut dynamics = if scene.kind == ScenarioKind::Plaza {
+        let plaza = CrowdDynamics::default();
+        CrowdDynamics {
+            walls: Walls::new(scene.walls.clone(), plaza.model.cutoff),
+            ..plaza
+        }
+    } else {
+        CrowdDynamics::with_walls(scene.walls.clone())
+    };
     dynamics.model.repulsion = scene.repulsion;
+    dynamics.steering = scene.steering;
     world.insert_resource(dynamics);
     world.insert_resource(CrowdConfig {
         agents: scene.plaza_agents,

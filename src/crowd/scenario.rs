@@ -16,6 +16,7 @@
 
 use glam::Vec2;
 
+use super::Steering;
 use super::avoidance::{Repulsion, SpeedModel};
 use super::geometry::{self, Segment};
 use super::route::{Destination, Route};
@@ -115,6 +116,9 @@ pub struct ScenarioOptions {
     pub ages: Option<(f32, f32)>,
     /// How neighbours turn the agents (the default's [`SpeedModel::default`]'s).
     pub repulsion: Option<Repulsion>,
+    /// Which steering (default: the speed model). The former separation rule knows no
+    /// walls, so only the plaza (whose benches stand outside its walking area) takes it.
+    pub steering: Option<Steering>,
 }
 
 impl Default for ScenarioOptions {
@@ -126,6 +130,7 @@ impl Default for ScenarioOptions {
             seed: 1,
             ages: None,
             repulsion: None,
+            steering: None,
         }
     }
 }
@@ -152,6 +157,15 @@ pub enum ScenarioError {
         agents: usize,
         /// What fits.
         fit: usize,
+    },
+    /// The separation rule asked for a scenario with walls.
+    #[error(
+        "{scenario} has walls and the separation rule knows none: only the plaza can use it \
+         (--steering speed-model for the others)"
+    )]
+    SteeringWithoutWalls {
+        /// The scenario.
+        scenario: ScenarioKind,
     },
 }
 
@@ -193,6 +207,8 @@ pub struct Scene {
     pub seed: u64,
     /// How neighbours turn the agents.
     pub repulsion: Repulsion,
+    /// Which steering.
+    pub steering: Steering,
 }
 
 struct Rng(u64);
@@ -359,7 +375,11 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
         density: None,
         seed: options.seed,
         repulsion: options.repulsion.unwrap_or(SpeedModel::default().repulsion),
+        steering: options.steering.unwrap_or(Steering::SpeedModel),
     };
+    if scene.steering == Steering::Separation && kind != ScenarioKind::Plaza {
+        return Err(ScenarioError::SteeringWithoutWalls { scenario: kind });
+    }
     match kind {
         ScenarioKind::Rimea1 => {
             // The corridor x 0–40, y ±1, with walls a little longer at both ends.

@@ -2,6 +2,8 @@
 //! render-world CPU work (extract, prepare, queue) — for a crowd drawn two ways:
 //!
 //! - `frame/agewalk/N`: the skinned bodies (one entity per agent, GPU skinning from one buffer);
+//! - `frame/agewalk_speed_model/N`: the same steered by the collision-free speed model (the
+//!   scenarios' steering; the demo's separation rule is its baseline in the same run);
 //! - `frame/boxes/N`: the old box mannequins (about 25 entities per agent);
 //! - `frame/bevy_skinned/N`: Bevy's own path for the same bodies: the base cycle as an
 //!   `AnimationClip` played by an `AnimationPlayer` on each agent's 31 joint entities, the
@@ -25,7 +27,7 @@
 
 use std::time::Duration;
 
-use agewalk::crowd::{CrowdConfig, CrowdPlugin};
+use agewalk::crowd::{CrowdConfig, CrowdDynamics, CrowdPlugin, Steering};
 use agewalk::ecs::{AgeWalkPlugin, BaseClip};
 use agewalk::render::{BodyPlugin, BoxMannequinPlugin, OffscreenPlugin};
 use bevy::mesh::skinning::{SkinnedMesh, SkinnedMeshInverseBindposes};
@@ -41,6 +43,8 @@ use bevy_rig::BevyWalk;
 enum Drawn {
     /// The crowd demo (steering) with our bodies.
     Bodies,
+    /// The same steered by the speed model.
+    BodiesSpeedModel,
     /// The same with the box mannequins.
     Boxes,
     /// Bevy's animation and skinning.
@@ -100,6 +104,12 @@ fn app(agents: usize, drawn: Drawn) -> App {
             half_size: (agents as f32).sqrt() * 0.9,
             ..default()
         });
+    if drawn == Drawn::BodiesSpeedModel {
+        app.insert_resource(CrowdDynamics {
+            steering: Steering::SpeedModel,
+            ..default()
+        });
+    }
     if drawn == Drawn::Boxes {
         app.add_plugins(BoxMannequinPlugin);
     } else {
@@ -168,6 +178,7 @@ fn frame(c: &mut Criterion) {
     for n in [1000usize, 10_000] {
         for (name, drawn) in [
             ("agewalk", Drawn::Bodies),
+            ("agewalk_speed_model", Drawn::BodiesSpeedModel),
             ("boxes", Drawn::Boxes),
             ("bevy_skinned", Drawn::BevySkinned),
             ("agewalk_walk_only", Drawn::WalkOnly),

@@ -108,6 +108,42 @@ fn agents_walk_to_goals_around_each_other_with_feet_planted() {
 }
 
 #[test]
+fn switching_the_steering_at_run_time_hands_every_agent_to_the_new_one() {
+    use agewalk::crowd::{CrowdDynamics, Steering};
+    use agewalk::ecs::WalkSteering;
+    let mut app = app(CrowdConfig {
+        agents: 80,
+        half_size: 10.0,
+        ..Default::default()
+    });
+    assert_eq!(
+        app.world().resource::<CrowdDynamics>().steering,
+        Steering::Separation,
+        "the plaza steers by the separation rule by default"
+    );
+    app.world_mut().resource_mut::<CrowdDynamics>().steering = Steering::SpeedModel;
+    let factors = |app: &mut App| -> Vec<f32> {
+        let world = app.world_mut();
+        let mut q = world.query::<&WalkSteering>();
+        q.iter(world).map(|s| s.speed_factor).collect()
+    };
+    for _ in 0..300 {
+        app.update();
+    }
+    let slowed = factors(&mut app).iter().filter(|&&f| f < 0.999).count();
+    assert!(slowed > 0, "the speed model slows some agents");
+    app.world_mut().resource_mut::<CrowdDynamics>().steering = Steering::Separation;
+    app.update();
+    let after = factors(&mut app);
+    assert!(
+        after.iter().all(|&f| f == 1.0),
+        "the separation rule does not slow by the speed factor; {} of {} kept the model's",
+        after.iter().filter(|&&f| f != 1.0).count(),
+        after.len()
+    );
+}
+
+#[test]
 fn re_ageing_keeps_the_agents_and_changing_the_count_adds_or_removes() {
     let mut app = app(CrowdConfig {
         agents: 50,

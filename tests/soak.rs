@@ -26,11 +26,8 @@ fn two_minute_soak_of_a_thousand_agents_passes_every_check() {
     println!("{report:#?}");
     assert_eq!(report.frames, 7200);
     assert_eq!(report.rss_by_minute_kb.len(), 2);
-    // Each agent plants each foot's heel and ball about once a cycle (1.1 s at the free speed:
-    // 109 in two minutes). The speed model slows walkers that cross, turn or reach a goal (the
-    // plaza's mean speed is 0.87 of the free one), and slower steps are fewer by the walk
-    // ratio: 78 a point measured (2026-12-25).
-    assert!(report.plants > 1000 * 4 * 70, "{} plants", report.plants);
+    // Each agent plants each foot's heel and ball about once a cycle (1.1 s).
+    assert!(report.plants > 1000 * 4 * 80, "{} plants", report.plants);
     let problems = report.problems(0.5e-3);
     assert!(problems.is_empty(), "{problems:?}");
 }

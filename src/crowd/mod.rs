@@ -342,14 +342,16 @@ pub fn populate(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Steering {
     /// The former rule ([`separation`]): headings only (separation and look-ahead) and a
-    /// cadence cut when someone is close ahead; no walls, never stops. Kept to compare with
-    /// (`agewalk scenario plaza --steering separation`, the steering benchmark).
+    /// cadence cut when someone is close ahead; no walls, never stops. The plaza's default (the
+    /// demo, the soak): with random goals crossing every way the speed model's walkers, who
+    /// stop for each other, block each other for good once the plaza is crowded (1,000 agents
+    /// on the 50 m plaza: over 400 standing after 150 s; `docs/CROWD.md`, "Steering modes").
+    #[default]
     Separation,
     /// The collision-free speed model ([`avoidance`]) with walls: a heading and a wanted
-    /// speed, which the walk meets by shorter, slower steps and by stopping. The default, in
-    /// the plaza (with [`SpeedModel::keep_clear_gap`] at [`PLAZA_KEEP_CLEAR_GAP_M`]) and in
-    /// the scenarios.
-    #[default]
+    /// speed, which the walk meets by shorter, slower steps and by stopping. The scenarios use
+    /// it (the `plaza` scenario with [`SpeedModel::keep_clear_gap`] at
+    /// [`PLAZA_KEEP_CLEAR_GAP_M`], as [`CrowdDynamics::default`] has it for a switch).
     SpeedModel,
 }
 
@@ -370,8 +372,8 @@ pub struct CrowdDynamics {
 }
 
 impl Default for CrowdDynamics {
-    /// The plaza's: the speed model, keeping clear of neighbours closing in beside, and the
-    /// benches.
+    /// The plaza's: the separation rule, the benches, and the speed model's parameters for a
+    /// switch to it (keeping clear of neighbours closing in beside).
     fn default() -> CrowdDynamics {
         let model = SpeedModel {
             keep_clear_gap: PLAZA_KEEP_CLEAR_GAP_M,
@@ -542,6 +544,10 @@ pub fn steer(
         for ((_, mut steering, ..), (dir, tempo)) in agents.iter_mut().zip(rule_out.iter()) {
             steering.desired_heading = Some(dir.x.atan2(dir.y));
             steering.tempo_scale = *tempo;
+            // The rule never slows by the speed factor and turns at the component's default
+            // rate, also for agents the speed model steered before a switch at run time.
+            steering.speed_factor = 1.0;
+            steering.turn_rate = WalkSteering::default().turn_rate;
         }
         return;
     }

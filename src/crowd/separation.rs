@@ -1,10 +1,11 @@
 //! The crowd's first steering rule: head for the goal, pushed aside by neighbours within
 //! [`SEPARATION_RADIUS_M`] and by those passed within 0.9 m over the next 1.5 s, and a cadence cut
 //! by up to half when someone is close ahead. It has no walls, no speed model and no published
-//! basis. Since 2026-12-25 the plaza (the demo, the soak) steers by [`super::avoidance`] as the
-//! scenarios do; this rule stays to compare with ([`super::Steering::Separation`],
-//! `agewalk scenario plaza --steering separation`, `docs/CROWD.md`, "Steering modes") and the
-//! avoidance benchmark compares with it (`benches/crowd.rs`). The app steers its agents in parallel ([`SeparationRule::steer_agent`]).
+//! basis. The scenarios steer by [`super::avoidance`]; the plaza (the demo, the soak) still
+//! defaults to this rule ([`super::Steering::Separation`]): the speed model now keeps as wide a
+//! berth there, but its walkers, who stop for each other, jam for good once the plaza is
+//! crowded (`docs/CROWD.md`, "Steering modes"). The avoidance benchmark compares with it
+//! (`benches/crowd.rs`). The app steers its agents in parallel ([`SeparationRule::steer_agent`]).
 
 use std::collections::HashMap;
 

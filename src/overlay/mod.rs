@@ -11,7 +11,7 @@ use bevy::prelude::*;
 use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
 
 use crate::age::model::speed_ratio;
-use crate::crowd::{AgeMix, CrowdAgent, CrowdConfig, DECADES};
+use crate::crowd::{AgeMix, CrowdAgent, CrowdConfig, CrowdDynamics, DECADES, Steering};
 use crate::ecs::{AgeWalkSettings, AgeWalkTiming, ClipLoadStatus};
 use crate::render::{DECADE_COLOURS, DebugDraw};
 
@@ -205,6 +205,7 @@ fn panel(
     mut draw: ResMut<DebugDraw>,
     diagnostics: Res<DiagnosticsStore>,
     agents: Query<(&CrowdAgent, &crate::ecs::Walker, &crate::ecs::WalkerPose)>,
+    mut dynamics: ResMut<CrowdDynamics>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     if let Some(err) = message
@@ -309,6 +310,24 @@ fn panel(
                 &mut draw.colour_by_age,
                 "colour by age (clothes in decade colours)",
             );
+            // The plaza only: the separation rule knows no walls, a scenario's would be walked
+            // through.
+            if config.agents > 0 {
+                let mut model = dynamics.steering == Steering::SpeedModel;
+                if ui
+                    .checkbox(
+                        &mut model,
+                        "speed model steering (else the separation rule; jams when crowded)",
+                    )
+                    .changed()
+                {
+                    dynamics.steering = if model {
+                        Steering::SpeedModel
+                    } else {
+                        Steering::Separation
+                    };
+                }
+            }
             let mut paused = time.is_paused();
             if ui.checkbox(&mut paused, "pause").changed() {
                 if paused { time.pause() } else { time.unpause() }

@@ -627,6 +627,10 @@ pub fn evaluate(scene: &Scene, out: &Outcome) -> Report {
         );
     }
     r.check("nobody crosses a wall", walls.crossings == 0);
+    r.figure(
+        "standing at the end (under 0.1 m in the last second)",
+        standing_at_end(out, 0.1),
+    );
     let smooth = jolts(out);
     r.figure(
         "ground-point jolts over 5 mm",
@@ -705,9 +709,46 @@ pub fn ring_speed(out: &Outcome, from_s: f32) -> RingSpeed {
     }
 }
 
+/// How many agents moved less than `within` metres over the ground in the run's last second
+/// (from the tracks): those who stand at the end, at their goal or blocked. A jam shows as a
+/// count that grows with the run's length.
+pub fn standing_at_end(out: &Outcome, within: f32) -> usize {
+    let back = (out.fps.round() as usize).max(1);
+    out.tracks
+        .iter()
+        .filter(|t| {
+            t.len() > back && {
+                let (a, b) = (t[t.len() - 1 - back], t[t.len() - 1]);
+                let moved = Vec2::new(b.x - a.x, b.y - a.y).length();
+                moved.is_finite() && moved < within
+            }
+        })
+        .count()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn standing_at_the_end_counts_who_moved_under_the_distance_in_the_last_second() {
+        // 61 frames at 60 /s: the first stands, the second walks 5 mm a frame (0.3 m in the
+        // last second), a third steps 2 mm a frame (0.12 m) and only counts at 0.15 m.
+        let mut out = two_apart(&[0.5; 61]);
+        out.tracks[1] = (0..61)
+            .map(|k| Vec3::new(0.005 * k as f32, 0.5, 0.0))
+            .collect();
+        out.tracks.push(
+            (0..61)
+                .map(|k| Vec3::new(0.0, 0.002 * k as f32, 0.0))
+                .collect(),
+        );
+        assert_eq!(standing_at_end(&out, 0.1), 1);
+        assert_eq!(standing_at_end(&out, 0.15), 2);
+        // Too short a run to tell: nobody.
+        let short = two_apart(&[0.5; 30]);
+        assert_eq!(standing_at_end(&short, 0.1), 0);
+    }
 
     /// Two agents side by side, their centres `gaps` (m) apart frame by frame.
     fn two_apart(gaps: &[f32]) -> Outcome {

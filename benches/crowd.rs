@@ -23,8 +23,8 @@ use std::time::Duration;
 
 use agewalk::crowd::separation::SeparationRule;
 use agewalk::crowd::{
-    Avoidance, BODY_RADIUS_M, CrowdConfig, PLAZA_KEEP_CLEAR_GAP_M, Pedestrian, Repulsion,
-    SpeedModel, Walls, plaza_obstacles,
+    Avoidance, BODY_RADIUS_M, CrowdConfig, Pedestrian, Repulsion, SpeedModel, Walls,
+    plaza_obstacles,
 };
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::Vec2;
@@ -79,10 +79,7 @@ fn steering(c: &mut Criterion) {
             ..model
         };
         // The plaza's: keeping clear of neighbours closing in beside.
-        let plaza = SpeedModel {
-            keep_clear_gap: PLAZA_KEEP_CLEAR_GAP_M,
-            ..model
-        };
+        let plaza = SpeedModel::plaza();
         for (name, m) in [
             ("speed_model", &model),
             ("speed_model_plaza", &plaza),

@@ -117,6 +117,17 @@ pub struct SpeedModel {
 /// 0.3 m no better.
 pub const PLAZA_KEEP_CLEAR_GAP_M: f32 = 0.2;
 
+impl SpeedModel {
+    /// The plaza's model: the defaults, keeping clear of neighbours closing in beside
+    /// ([`SpeedModel::keep_clear_gap`] at [`PLAZA_KEEP_CLEAR_GAP_M`]).
+    pub fn plaza() -> SpeedModel {
+        SpeedModel {
+            keep_clear_gap: PLAZA_KEEP_CLEAR_GAP_M,
+            ..SpeedModel::default()
+        }
+    }
+}
+
 impl Default for SpeedModel {
     fn default() -> SpeedModel {
         SpeedModel {
@@ -886,10 +897,7 @@ mod tests {
             "without the rule it closes in: {:?}",
             out[0]
         );
-        let clear = SpeedModel {
-            keep_clear_gap: PLAZA_KEEP_CLEAR_GAP_M,
-            ..SpeedModel::default()
-        };
+        let clear = SpeedModel::plaza();
         a.wishes(&clear, &pair, &Walls::default(), &mut out);
         assert!(
             out[0].direction.dot(towards_other) <= 0.0 && out[0].speed > 1.0,

@@ -375,10 +375,7 @@ impl Default for CrowdDynamics {
     /// The plaza's: the separation rule, the benches, and the speed model's parameters for a
     /// switch to it (keeping clear of neighbours closing in beside).
     fn default() -> CrowdDynamics {
-        let model = SpeedModel {
-            keep_clear_gap: PLAZA_KEEP_CLEAR_GAP_M,
-            ..SpeedModel::default()
-        };
+        let model = SpeedModel::plaza();
         CrowdDynamics {
             steering: Steering::default(),
             walls: Walls::new(

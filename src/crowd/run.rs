@@ -6,7 +6,7 @@
 use bevy::prelude::*;
 use glam::Vec2;
 
-use super::avoidance::{Avoidance, Pedestrian};
+use super::avoidance::{Avoidance, Pedestrian, SpeedModel};
 use super::geometry::Walls;
 use super::scenario::{RING_RADII_M, ScenarioKind, Scene};
 use super::{CrowdAgent, CrowdConfig, CrowdDynamics, CrowdPlugin, Goal};
@@ -88,16 +88,11 @@ impl Outcome {
 /// [`CrowdConfig`] (0 for the other scenarios) and its agents, each with a [`ScenarioAgent`]
 /// and a [`Goal`]. The world needs the [`CrowdPlugin`] and the walk plugin.
 pub fn spawn_scene(world: &mut World, scene: &Scene) {
-    // The plaza's dynamics are the demo's; the standard scenarios use the model's defaults.
-    let mut dynamics = if scene.kind == ScenarioKind::Plaza {
-        let plaza = CrowdDynamics::default();
-        CrowdDynamics {
-            walls: Walls::new(scene.walls.clone(), plaza.model.cutoff),
-            ..plaza
-        }
-    } else {
-        CrowdDynamics::with_walls(scene.walls.clone())
-    };
+    let mut dynamics = CrowdDynamics::with_walls(scene.walls.clone());
+    // The plaza's model is the demo's; the standard scenarios use the model's defaults.
+    if scene.kind == ScenarioKind::Plaza {
+        dynamics.model = SpeedModel::plaza();
+    }
     dynamics.model.repulsion = scene.repulsion;
     dynamics.steering = scene.steering;
     world.insert_resource(dynamics);

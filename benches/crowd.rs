@@ -12,6 +12,13 @@
 //! - `crowd_steer/speed_model_avm/N`, `crowd_steer/speed_model_avm_dense/N`: the same with the
 //!   anticipation velocity model's repulsion (`Repulsion::LATERAL`).
 //!
+//! - `detour/jam_map/N`: the plaza wanderers' way round people standing
+//!   (`agewalk::crowd::detour`), a frame's share as the steering does it: count N agents at
+//!   0.4 /m² (every other one standing) on the grid and look along the ways to their goals of
+//!   the one in 30 whose turn it is;
+//! - `detour/way_round`: one way found round a standing cluster (6 m across) on the demo's 50 m
+//!   plaza, from 10 m before it to 10 m beyond.
+//!
 //! Run with `cargo bench --bench crowd`.
 
 #![allow(
@@ -21,6 +28,7 @@
 
 use std::time::Duration;
 
+use agewalk::crowd::detour::JamMap;
 use agewalk::crowd::separation::SeparationRule;
 use agewalk::crowd::{
     Avoidance, BODY_RADIUS_M, CrowdConfig, Pedestrian, Repulsion, SpeedModel, Walls,
@@ -140,5 +148,45 @@ fn steering(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, steering);
+fn detour(c: &mut Criterion) {
+    let mut group = c.benchmark_group("detour");
+    group.measurement_time(Duration::from_secs(4));
+    let half = CrowdConfig::default().half_size;
+    let mut map = JamMap::default();
+    // As the steering does it each frame: every agent counted, and the agents whose turn it is
+    // (one in 30) look along their way.
+    for n in [1000usize, 10_000] {
+        let (peds, goals) = agents(n, 0.4, 11);
+        let size = (n as f32 / 0.4).sqrt() / 2.0;
+        group.bench_with_input(BenchmarkId::new("jam_map", n), &n, |b, _| {
+            b.iter(|| {
+                map.reset(size);
+                for (k, p) in peds.iter().enumerate() {
+                    map.add(p.position, if k % 2 == 0 { 0.0 } else { 1.2 });
+                }
+                peds.iter()
+                    .zip(&goals)
+                    .step_by(30)
+                    .filter(|(p, g)| map.blocks(p.position, **g))
+                    .count()
+            });
+        });
+    }
+    map.reset(half);
+    for y in -6..=6 {
+        for x in -6..=6 {
+            let p = Vec2::new(x as f32, y as f32) * 0.5;
+            if p.length() <= 3.0 {
+                map.add(p, 0.0);
+            }
+        }
+    }
+    let (from, to) = (Vec2::new(-10.0, 0.2), Vec2::new(10.0, 0.2));
+    let aim = map.way_round(from, to);
+    assert!(aim.is_some_and(|a| a.y.abs() > 2.0), "{aim:?}");
+    group.bench_function("way_round", |b| b.iter(|| map.way_round(from, to)));
+    group.finish();
+}
+
+criterion_group!(benches, steering, detour);
 criterion_main!(benches);

@@ -274,3 +274,31 @@ fn the_recording_reads_back_as_the_agents_world_joints() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_crowded_plaza_on_the_speed_model_does_not_jam() {
+    // 500 wanderers at 0.4 /m² with random goals crossing every way, a dense centre (about
+    // 1.9 /m² within 5 m of it). Walking into those standing in the way, they jam for good:
+    // 53 held in place for the last 10 s of the first minute (seed 1; on the 50 m plaza at
+    // 1,000 agents, 352 standing after 120 s); routing round them, 3.
+    let options = ScenarioOptions {
+        agents: Some(500),
+        density: Some(0.4),
+        seconds: Some(60.0),
+        ..ScenarioOptions::default()
+    };
+    let (out, report) = walk(ScenarioKind::Plaza, options, 0);
+    assert!(report.passed(), "{report}");
+    let held = run::held_at_end(&out, 10.0, 0.5);
+    assert!(
+        held <= 10,
+        "{held} of 500 held in place for 10 s:\n{report}"
+    );
+    // The plaza is as dense as asked: its walking area is 500 / 0.4 m².
+    let extent = out
+        .tracks
+        .iter()
+        .flat_map(|t| t.iter())
+        .fold(0.0f32, |m, p| m.max(p.x.abs()).max(p.y.abs()));
+    assert!((14.5..18.0).contains(&extent), "{extent} m");
+}

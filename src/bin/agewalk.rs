@@ -6,7 +6,7 @@
 //! - `agewalk soak [FILE.bvh] [--agents N] [--hours H | --minutes M]`: a long headless crowd run
 //!   that checks planted feet, bounds, accumulators and memory;
 //! - `agewalk scenario NAME [--agents N] [--density D] [--seconds T] [--seed S] [--model M]
-//!   [--steering S] [--record DIR]`:
+//!   [--steering S] [--no-detour] [--record DIR]`:
 //!   a standard pedestrian scenario (rimea1, ring, rimea6, rimea7, counterflow, bottleneck,
 //!   plaza), its figures and whether its criterion holds.
 //!
@@ -138,7 +138,8 @@ struct ScenarioArgs {
     /// Number of agents (the scenario's own by default; for the ring it sets the density).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     agents: Option<u32>,
-    /// The ring's density, persons per square metre (default: all of 0.5, 1, 2, 3 and 4).
+    /// The ring's density, persons per square metre (default: all of 0.5, 1, 2, 3 and 4); the
+    /// plaza's (its size then follows from the agents; default: the demo's 50 m square).
     #[arg(long)]
     density: Option<f32>,
     /// Simulated seconds (the scenario's own by default).
@@ -159,6 +160,10 @@ struct ScenarioArgs {
     /// `separation` (the former rule, headings only and no walls: the plaza only).
     #[arg(long, value_name = "speed-model|separation", value_parser = parse_steering)]
     steering: Option<agewalk::crowd::Steering>,
+    /// The plaza's wanderers walk straight into people standing in their way instead of
+    /// routing round them (to compare: on the speed model a crowded plaza then jams).
+    #[arg(long)]
+    no_detour: bool,
     /// Write `DIR/trajectories.txt` (PedPy's format) and `DIR/agent_ID.bvh`.
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
@@ -333,6 +338,7 @@ fn scenario(args: &ScenarioArgs) -> Result<(), Failure> {
             ages,
             repulsion: args.model,
             steering: args.steering,
+            detour: !args.no_detour,
         };
         let scene = scenario::build(args.name, &options).map_err(|e| e.to_string())?;
         let run_options = run::RunOptions {

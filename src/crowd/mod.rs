@@ -21,6 +21,7 @@
 //! wall ([`wall_turn`]).
 
 pub mod avoidance;
+pub mod detour;
 pub mod geometry;
 pub mod record;
 pub mod route;
@@ -161,6 +162,9 @@ pub struct CrowdAgent {
     pub sex: Sex,
     /// Where it is walking to (plaza coordinates x, z).
     pub goal: Vec2,
+    /// Where it heads for on its way round people standing between it and its goal
+    /// ([`detour`]), if they do.
+    pub via: Option<Vec2>,
     rng: u64,
 }
 
@@ -327,6 +331,7 @@ pub fn populate(
                 age,
                 sex,
                 goal,
+                via: None,
                 rng,
             },
             walk_for(&config, index, age, sex, model),
@@ -369,6 +374,9 @@ pub struct CrowdDynamics {
     pub radius: f32,
     /// The agents' fastest turn (radians per second), written into their [`WalkSteering`].
     pub turn_rate: f32,
+    /// Whether the plaza's wanderers route round people standing in their way ([`detour`]),
+    /// under the speed model (the separation rule never stops, so nobody stands in its way).
+    pub detour: bool,
 }
 
 impl Default for CrowdDynamics {
@@ -385,6 +393,7 @@ impl Default for CrowdDynamics {
             model,
             radius: BODY_RADIUS_M,
             turn_rate: CROWD_TURN_RATE,
+            detour: true,
         }
     }
 }
@@ -449,7 +458,15 @@ pub struct SteerScratch {
     facings: Vec<Vec2>,
     goals: Vec<Vec2>,
     rule_out: Vec<(Vec2, f32)>,
+    jam: detour::JamMap,
+    frame: u64,
 }
+
+/// A plaza wanderer looks again for people standing in its way every this many frames (half a
+/// second at 60 frames a second), the agents' turns staggered by their index.
+const REPLAN_FRAMES: u64 = 30;
+/// At most this many ways round are sought in a frame (the rest wait for their next turn).
+const REPLANS_PER_FRAME: usize = 64;
 
 /// What [`steer`] reads and writes of an agent.
 type SteeredAgent<'a> = (
@@ -462,24 +479,62 @@ type SteeredAgent<'a> = (
 );
 
 /// The unit direction an agent at `p` wants: along its [`Goal`], or to its plaza goal (a new
-/// one on arrival, within 1.5 m); zero to stand.
+/// one on arrival, within 1.5 m); zero to stand. With a `jam` map (the speed model's steering),
+/// a plaza wanderer heads round people standing in its way: `replan` says whether it is its turn
+/// to look again, and the `budget` of looks left this frame is counted down.
 fn wanted_direction(
     p: Vec2,
     goal: Option<Mut<Goal>>,
     crowd: Option<Mut<CrowdAgent>>,
     config: &CrowdConfig,
+    jam: Option<(&mut detour::JamMap, bool, &mut usize)>,
 ) -> Vec2 {
     if let Some(mut goal) = goal {
         goal.0.direction(p)
     } else if let Some(mut agent) = crowd {
+        let mut replan = false;
         if p.distance(agent.goal) < 1.5 {
             let mut rng = agent.rng;
             agent.goal = random_point(&mut rng, config.half_size * 0.9);
             agent.rng = rng;
+            replan = agent.via.is_some();
         }
-        (agent.goal - p).normalize_or(Vec2::Y)
+        if agent.via.is_some_and(|v| p.distance(v) < detour::CELL_M) {
+            replan = true;
+        }
+        match jam {
+            Some((jam, due, budget)) if (due || replan) && *budget > 0 => {
+                *budget -= 1;
+                let goal = agent.goal;
+                let via = if jam.blocks(p, goal) {
+                    jam.way_round(p, goal)
+                } else {
+                    None
+                };
+                if agent.via != via {
+                    agent.via = via;
+                }
+            }
+            Some(_) => {}
+            None => {
+                if agent.via.is_some() {
+                    agent.via = None;
+                }
+            }
+        }
+        (agent.via.unwrap_or(agent.goal) - p).normalize_or(Vec2::Y)
     } else {
         Vec2::ZERO
+    }
+}
+
+/// How fast a walker moves, as the jam map counts it (m/s): 0 standing or stepping on the spot
+/// to turn, whatever its speed factor.
+fn walking_speed(walker: &Walker) -> f32 {
+    if walker.gait_state().on_the_spot() {
+        0.0
+    } else {
+        walker.speed_factor() * walker.free_speed().max(0.0)
     }
 }
 
@@ -519,14 +574,17 @@ pub fn steer(
         facings,
         goals,
         rule_out,
+        jam,
+        frame,
     } = &mut *scratch;
+    *frame = frame.wrapping_add(1);
     if dynamics.steering == Steering::Separation {
         positions.clear();
         facings.clear();
         goals.clear();
         for (walker, _, transform, crowd, goal, _) in &mut agents {
             let p = Vec2::new(transform.translation.x, transform.translation.z);
-            let target = p + wanted_direction(p, goal, crowd, &config);
+            let target = p + wanted_direction(p, goal, crowd, &config, None);
             positions.push(p);
             facings.push(Vec2::new(walker.heading().sin(), walker.heading().cos()));
             goals.push(target);
@@ -549,9 +607,25 @@ pub fn steer(
         return;
     }
     peds.clear();
+    // People standing in the way, for the plaza's wanderers' ways round them.
+    let detour = dynamics.detour;
+    if detour {
+        jam.reset(config.half_size);
+        for (walker, _, transform, ..) in &agents {
+            jam.add(
+                Vec2::new(transform.translation.x, transform.translation.z),
+                walking_speed(walker),
+            );
+        }
+    }
+    let mut budget = REPLANS_PER_FRAME;
     for (walker, _, transform, crowd, goal, _) in &mut agents {
         let p = Vec2::new(transform.translation.x, transform.translation.z);
-        let desired = wanted_direction(p, goal, crowd, &config);
+        let due = crowd
+            .as_ref()
+            .is_some_and(|a| (*frame + a.index as u64).is_multiple_of(REPLAN_FRAMES));
+        let plan = detour.then_some((&mut *jam, due, &mut budget));
+        let desired = wanted_direction(p, goal, crowd, &config, plan);
         // Before its first frame an agent's free speed is unknown: a typical one stands in.
         let free = walker.free_speed();
         let facing = if walker.is_started() {

@@ -95,9 +95,11 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) {
     }
     dynamics.model.repulsion = scene.repulsion;
     dynamics.steering = scene.steering;
+    dynamics.detour = scene.detour;
     world.insert_resource(dynamics);
     world.insert_resource(CrowdConfig {
         agents: scene.plaza_agents,
+        half_size: scene.plaza_half_size,
         seed: scene.seed,
         ..CrowdConfig::default()
     });
@@ -591,7 +593,13 @@ pub fn evaluate(scene: &Scene, out: &Outcome) -> Report {
                 times.len() == out.ids.len(),
             );
         }
-        ScenarioKind::Plaza => {}
+        ScenarioKind::Plaza => {
+            // Wanderers never arrive for good: one held in place for long is held by a jam.
+            r.figure(
+                "held for the last 10 s (within 0.5 m)",
+                held_at_end(out, 10.0, 0.5),
+            );
+        }
     }
     let bodies = overlaps(out);
     for (name, share) in [
@@ -721,9 +729,50 @@ pub fn standing_at_end(out: &Outcome, within: f32) -> usize {
         .count()
 }
 
+/// Agents whose ground point stayed within `within` metres of where it was `seconds` before the
+/// end, all the way since (0 for a run shorter than that): those a jam holds.
+pub fn held_at_end(out: &Outcome, seconds: f32, within: f32) -> usize {
+    let back = (out.fps * seconds).round().max(1.0) as usize;
+    out.tracks
+        .iter()
+        .filter(|t| {
+            t.len() > back && {
+                let from = t[t.len() - 1 - back];
+                t[t.len() - 1 - back..].iter().all(|p| {
+                    let moved = Vec2::new(p.x - from.x, p.y - from.y).length();
+                    moved.is_finite() && moved < within
+                })
+            }
+        })
+        .count()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn held_at_the_end_counts_who_never_left_the_spot_over_the_time() {
+        // 3 s at 60 /s: the first stands; the others go 0.4, 0.3 and 0.6 m away and back.
+        let there_and_back = |d: f32| -> Vec<Vec3> {
+            (0..=180)
+                .map(|k| {
+                    let s = 1.0 - (k as f32 / 90.0 - 1.0).abs();
+                    Vec3::new(d * s, 0.0, 0.0)
+                })
+                .collect()
+        };
+        let mut out = two_apart(&[0.5; 181]);
+        out.tracks[1] = there_and_back(0.4);
+        out.tracks.push(there_and_back(0.3));
+        out.tracks.push(there_and_back(0.6));
+        assert_eq!(held_at_end(&out, 3.0, 0.5), 3);
+        assert_eq!(held_at_end(&out, 3.0, 0.35), 2);
+        // Over the last second alone the fourth moved at most 0.4 m from where it was then.
+        assert_eq!(held_at_end(&out, 1.0, 0.5), 4);
+        // Too short a run to tell: nobody.
+        assert_eq!(held_at_end(&out, 4.0, 0.5), 0);
+    }
 
     #[test]
     fn standing_at_the_end_counts_who_moved_under_the_distance_in_the_last_second() {

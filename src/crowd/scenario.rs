@@ -106,7 +106,8 @@ pub fn ring_area() -> f32 {
 pub struct ScenarioOptions {
     /// Number of agents (the scenario's own by default; for the ring, this sets the density).
     pub agents: Option<usize>,
-    /// Density for the ring (persons/m², default 1).
+    /// Density for the ring (persons/m², default 1); for the plaza, the density its agents
+    /// fill it to (its size follows; by default the demo's 50 m square).
     pub density: Option<f32>,
     /// Simulated seconds (the scenario's own by default).
     pub seconds: Option<f32>,
@@ -119,6 +120,9 @@ pub struct ScenarioOptions {
     /// Which steering (default: the speed model). The former separation rule knows no
     /// walls, so only the plaza (whose benches stand outside its walking area) takes it.
     pub steering: Option<Steering>,
+    /// Whether the plaza's wanderers route round people standing in their way (default on;
+    /// off to compare, see [`super::detour`]).
+    pub detour: bool,
 }
 
 impl Default for ScenarioOptions {
@@ -131,6 +135,7 @@ impl Default for ScenarioOptions {
             ages: None,
             repulsion: None,
             steering: None,
+            detour: true,
         }
     }
 }
@@ -199,6 +204,8 @@ pub struct Scene {
     pub spawns: Vec<Spawn>,
     /// The plaza's agent count.
     pub plaza_agents: usize,
+    /// The plaza is the square ±this (m) round the origin.
+    pub plaza_half_size: f32,
     /// Simulated seconds.
     pub seconds: f32,
     /// The ring's density asked for (persons/m²).
@@ -209,6 +216,8 @@ pub struct Scene {
     pub repulsion: Repulsion,
     /// Which steering.
     pub steering: Steering,
+    /// Whether the plaza's wanderers route round people standing in their way.
+    pub detour: bool,
 }
 
 struct Rng(u64);
@@ -371,11 +380,13 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
         walls: Vec::new(),
         spawns: Vec::new(),
         plaza_agents: 0,
+        plaza_half_size: super::CrowdConfig::default().half_size,
         seconds: 0.0,
         density: None,
         seed: options.seed,
         repulsion: options.repulsion.unwrap_or(SpeedModel::default().repulsion),
         steering: options.steering.unwrap_or(Steering::SpeedModel),
+        detour: options.detour,
     };
     if scene.steering == Steering::Separation && kind != ScenarioKind::Plaza {
         return Err(ScenarioError::SteeringWithoutWalls { scenario: kind });
@@ -669,9 +680,19 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
             scene.seconds = options.seconds.unwrap_or(60.0);
         }
         ScenarioKind::Plaza => {
-            let half = super::CrowdConfig::default().half_size;
-            scene.walls = super::plaza_obstacles(half);
-            scene.plaza_agents = options.agents.unwrap_or(300);
+            let agents = options.agents.unwrap_or(300);
+            if let Some(density) = options.density {
+                check(
+                    "--density",
+                    "between 0.01 and 5 persons/m²",
+                    density,
+                    (0.01..=5.0).contains(&density),
+                )?;
+                scene.plaza_half_size = 0.5 * (agents.max(1) as f32 / density).sqrt();
+                scene.density = Some(density);
+            }
+            scene.walls = super::plaza_obstacles(scene.plaza_half_size);
+            scene.plaza_agents = agents;
             scene.seconds = options.seconds.unwrap_or(30.0);
         }
     }

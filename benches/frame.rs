@@ -2,8 +2,9 @@
 //! render-world CPU work (extract, prepare, queue) — for a crowd drawn two ways:
 //!
 //! - `frame/agewalk/N`: the skinned bodies (one entity per agent, GPU skinning from one buffer);
-//! - `frame/agewalk_speed_model/N`: the same steered by the collision-free speed model (the
-//!   scenarios' steering; the demo's separation rule is its baseline in the same run);
+//! - `frame/agewalk_separation/N`: the same steered by the former separation rule instead of
+//!   the demo's collision-free speed model (until 2026-12-25 the demo's; a baseline in the
+//!   same run);
 //! - `frame/boxes/N`: the old box mannequins (about 25 entities per agent);
 //! - `frame/bevy_skinned/N`: Bevy's own path for the same bodies: the base cycle as an
 //!   `AnimationClip` played by an `AnimationPlayer` on each agent's 31 joint entities, the
@@ -43,8 +44,8 @@ use bevy_rig::BevyWalk;
 enum Drawn {
     /// The crowd demo (steering) with our bodies.
     Bodies,
-    /// The same steered by the speed model.
-    BodiesSpeedModel,
+    /// The same steered by the former separation rule.
+    BodiesSeparation,
     /// The same with the box mannequins.
     Boxes,
     /// Bevy's animation and skinning.
@@ -104,9 +105,9 @@ fn app(agents: usize, drawn: Drawn) -> App {
             half_size: (agents as f32).sqrt() * 0.9,
             ..default()
         });
-    if drawn == Drawn::BodiesSpeedModel {
+    if drawn == Drawn::BodiesSeparation {
         app.insert_resource(CrowdDynamics {
-            steering: Steering::SpeedModel,
+            steering: Steering::Separation,
             ..default()
         });
     }
@@ -178,7 +179,7 @@ fn frame(c: &mut Criterion) {
     for n in [1000usize, 10_000] {
         for (name, drawn) in [
             ("agewalk", Drawn::Bodies),
-            ("agewalk_speed_model", Drawn::BodiesSpeedModel),
+            ("agewalk_separation", Drawn::BodiesSeparation),
             ("boxes", Drawn::Boxes),
             ("bevy_skinned", Drawn::BevySkinned),
             ("agewalk_walk_only", Drawn::WalkOnly),

@@ -118,10 +118,9 @@ fn switching_the_steering_at_run_time_hands_every_agent_to_the_new_one() {
     });
     assert_eq!(
         app.world().resource::<CrowdDynamics>().steering,
-        Steering::Separation,
-        "the plaza steers by the separation rule by default"
+        Steering::SpeedModel,
+        "the plaza steers by the speed model by default"
     );
-    app.world_mut().resource_mut::<CrowdDynamics>().steering = Steering::SpeedModel;
     let factors = |app: &mut App| -> Vec<f32> {
         let world = app.world_mut();
         let mut q = world.query::<&WalkSteering>();
@@ -141,6 +140,13 @@ fn switching_the_steering_at_run_time_hands_every_agent_to_the_new_one() {
         after.iter().filter(|&&f| f != 1.0).count(),
         after.len()
     );
+    // And back: the model slows them again.
+    app.world_mut().resource_mut::<CrowdDynamics>().steering = Steering::SpeedModel;
+    for _ in 0..120 {
+        app.update();
+    }
+    let slowed = factors(&mut app).iter().filter(|&&f| f < 0.999).count();
+    assert!(slowed > 0, "the speed model slows some agents again");
 }
 
 #[test]

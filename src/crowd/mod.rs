@@ -347,16 +347,17 @@ pub fn populate(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Steering {
     /// The former rule ([`separation`]): headings only (separation and look-ahead) and a
-    /// cadence cut when someone is close ahead; no walls, never stops. The plaza's default (the
-    /// demo, the soak): with random goals crossing every way the speed model's walkers, who
-    /// stop for each other, block each other for good once the plaza is crowded (1,000 agents
-    /// on the 50 m plaza: over 400 standing after 150 s; `docs/CROWD.md`, "Steering modes").
-    #[default]
+    /// cadence cut when someone is close ahead; no walls, never stops. Kept to compare with
+    /// (the overlay's switch, `agewalk scenario plaza --steering separation`): its bodies walk
+    /// through each other where the crowd is dense (1,000 agents on the 50 m plaza: 5.3 % of
+    /// agent-frames overlapping, against the speed model's 4.6 %).
     Separation,
     /// The collision-free speed model ([`avoidance`]) with walls: a heading and a wanted
-    /// speed, which the walk meets by shorter, slower steps and by stopping. The scenarios use
-    /// it (the `plaza` scenario with [`SpeedModel::keep_clear_gap`] at
-    /// [`PLAZA_KEEP_CLEAR_GAP_M`], as [`CrowdDynamics::default`] has it for a switch).
+    /// speed, which the walk meets by shorter, slower steps and by stopping. The default: the
+    /// plaza (the demo, the soak, the `plaza` scenario) with [`SpeedModel::keep_clear_gap`] at
+    /// [`PLAZA_KEEP_CLEAR_GAP_M`] and its wanderers routing round people standing in their way
+    /// ([`CrowdDynamics::detour`]); the standard scenarios with the model's defaults.
+    #[default]
     SpeedModel,
 }
 
@@ -380,8 +381,8 @@ pub struct CrowdDynamics {
 }
 
 impl Default for CrowdDynamics {
-    /// The plaza's: the separation rule, the benches, and the speed model's parameters for a
-    /// switch to it (keeping clear of neighbours closing in beside).
+    /// The plaza's: the speed model keeping clear of neighbours closing in beside, the benches,
+    /// and the way round people standing in the way.
     fn default() -> CrowdDynamics {
         let model = SpeedModel::plaza();
         CrowdDynamics {

@@ -110,6 +110,10 @@ impl PlantReport {
     }
 }
 
+/// The planted frames whose room a point's run buffer keeps after a plant (about 4 s at 60
+/// frames a second, a few plants' worth); a longer plant's room is given back when it ends.
+const KEPT_RUN_FRAMES: usize = 256;
+
 /// A run of planted frames (positions and time steps), its first frame and whether it began
 /// within the warm-up.
 type PendingRun = (Vec<(Vec3, f32)>, u64, bool);
@@ -240,8 +244,10 @@ impl PlantCheck {
         let mut run = std::mem::take(&mut t.run);
         let (start, in_warmup) = (t.run_start, t.run_in_warmup);
         self.judge(i, &mut run, start, in_warmup);
-        // Keep the buffer's allocation.
+        // Keep the buffer's allocation, up to a few steps' worth: a foot that stood for minutes
+        // (an agent waiting in a crowd) would otherwise keep minutes of frames for good.
         run.clear();
+        run.shrink_to(KEPT_RUN_FRAMES);
         self.tracks[i].run = run;
     }
 

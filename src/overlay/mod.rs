@@ -317,7 +317,7 @@ fn panel(
                 if ui
                     .checkbox(
                         &mut model,
-                        "speed model steering (else the separation rule; jams when crowded)",
+                        "speed model steering (else the former separation rule)",
                     )
                     .changed()
                 {

@@ -5,6 +5,8 @@
 //! - `frame/agewalk_separation/N`: the same steered by the former separation rule instead of
 //!   the demo's collision-free speed model (until 2026-12-25 the demo's; a baseline in the
 //!   same run);
+//! - `frame/agewalk_no_detour/N`: the demo's steering without the way round people standing
+//!   (`CrowdDynamics::detour` off: what routing round costs in the frame);
 //! - `frame/boxes/N`: the old box mannequins (about 25 entities per agent);
 //! - `frame/bevy_skinned/N`: Bevy's own path for the same bodies: the base cycle as an
 //!   `AnimationClip` played by an `AnimationPlayer` on each agent's 31 joint entities, the
@@ -46,6 +48,8 @@ enum Drawn {
     Bodies,
     /// The same steered by the former separation rule.
     BodiesSeparation,
+    /// The demo's steering without the way round people standing.
+    BodiesNoDetour,
     /// The same with the box mannequins.
     Boxes,
     /// Bevy's animation and skinning.
@@ -108,6 +112,12 @@ fn app(agents: usize, drawn: Drawn) -> App {
     if drawn == Drawn::BodiesSeparation {
         app.insert_resource(CrowdDynamics {
             steering: Steering::Separation,
+            ..default()
+        });
+    }
+    if drawn == Drawn::BodiesNoDetour {
+        app.insert_resource(CrowdDynamics {
+            detour: false,
             ..default()
         });
     }
@@ -180,6 +190,7 @@ fn frame(c: &mut Criterion) {
         for (name, drawn) in [
             ("agewalk", Drawn::Bodies),
             ("agewalk_separation", Drawn::BodiesSeparation),
+            ("agewalk_no_detour", Drawn::BodiesNoDetour),
             ("boxes", Drawn::Boxes),
             ("bevy_skinned", Drawn::BevySkinned),
             ("agewalk_walk_only", Drawn::WalkOnly),

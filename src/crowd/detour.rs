@@ -15,8 +15,10 @@
 //! - [`JamMap::blocks`]: does the straight way towards a point cross a jammed cell within
 //!   [`LOOK_AHEAD_M`] (beyond the agent's own cell)?
 //! - [`JamMap::way_round`]: the cheapest way on the grid (A*, eight neighbours, a cell costing
-//!   its length times `1 + JAM_COST · standing`), of which the agent heads for the farthest
-//!   point it sees along a clear line, within [`LOOK_AHEAD_M`]. From inside a cluster that is the
+//!   its length times `1 + JAM_COST · standing`) towards the goal, or towards a point
+//!   [`SEARCH_M`] along the way to it (past any jam there) when the goal is farther, of which
+//!   the agent heads for the farthest point it sees along a clear line, within
+//!   [`LOOK_AHEAD_M`]. From inside a cluster that is the
 //!   nearest way out; outside it, the way round its edge.
 
 use std::cmp::Reverse;
@@ -35,6 +37,11 @@ pub const JAMMED_COUNT: u16 = 2;
 pub const LOOK_AHEAD_M: f32 = 8.0;
 /// The extra cost of crossing a cell per standing agent in it, in cell lengths.
 pub const JAM_COST: f32 = 3.0;
+/// A way is sought towards a point at most this far (m) along the way to the goal (moved on
+/// past jammed cells), so the search stays local however far the goal.
+pub const SEARCH_M: f32 = 2.0 * LOOK_AHEAD_M;
+/// A search gives up (the agent walks straight on) after this many cells.
+pub const MAX_EXPANDED: usize = 4000;
 
 /// Standing agents counted on a grid over a rectangle of the ground, and the scratch of the
 /// way-finding on it.
@@ -46,6 +53,8 @@ pub struct JamMap {
     standing: Vec<u16>,
     cost: Vec<f32>,
     from: Vec<u32>,
+    stamp: Vec<u32>,
+    search: u32,
     open: BinaryHeap<(Reverse<u32>, u32)>,
     path: Vec<u32>,
 }
@@ -117,14 +126,34 @@ impl JamMap {
     /// The point to head for on the cheapest way from `from` to `to` round the jammed cells, or
     /// `None` when either is off the map. See the module's description.
     pub fn way_round(&mut self, from: Vec2, to: Vec2) -> Option<Vec2> {
-        let (start, goal) = (self.cell_of(from)?, self.cell_of(to)?);
+        // The search stays local: towards a point at most `SEARCH_M` along the way to the goal
+        // (moved on past jammed cells), not the goal across the plaza.
+        let d = to - from;
+        let mut target = to;
+        if d.length() > SEARCH_M {
+            let dir = d / d.length();
+            let mut along = SEARCH_M;
+            target = from + dir * along;
+            while along < d.length() && self.standing_at(target) >= JAMMED_COUNT {
+                along += CELL_M;
+                target = from + dir * along.min(d.length());
+            }
+        }
+        let (start, goal) = (self.cell_of(from)?, self.cell_of(target)?);
         let w = self.width;
         let (start, goal) = (start.1 * w + start.0, goal.1 * w + goal.0);
         let n = self.standing.len();
-        self.cost.clear();
-        self.cost.resize(n, f32::INFINITY);
-        self.from.clear();
-        self.from.resize(n, u32::MAX);
+        // Costs and links are valid where stamped with this search's number: no clearing of
+        // the whole grid per search.
+        if self.stamp.len() != n || self.search == u32::MAX {
+            self.stamp.clear();
+            self.stamp.resize(n, 0);
+            self.cost.resize(n, f32::INFINITY);
+            self.from.resize(n, u32::MAX);
+            self.search = 0;
+        }
+        self.search += 1;
+        let search = self.search;
         self.open.clear();
         let (gx, gy) = ((goal % w) as f32, (goal / w) as f32);
         // Octile distance in cells: no way is cheaper (every cell costs at least its length).
@@ -134,11 +163,20 @@ impl JamMap {
         };
         // Costs are kept in millicells in the heap, so it orders integers (f32 is not Ord).
         let key = |c: f32| Reverse((c * 1000.0) as u32);
+        self.stamp[start] = search;
         self.cost[start] = 0.0;
+        self.from[start] = u32::MAX;
         self.open.push((key(heuristic(start)), start as u32));
+        let mut expanded = 0;
+        let mut reached = start == goal;
         while let Some((_, k)) = self.open.pop() {
             let k = k as usize;
             if k == goal {
+                reached = true;
+                break;
+            }
+            expanded += 1;
+            if expanded > MAX_EXPANDED {
                 break;
             }
             let (x, y) = ((k % w) as isize, (k / w) as isize);
@@ -163,14 +201,15 @@ impl JamMap {
                     1.0
                 };
                 let c = self.cost[k] + length * (1.0 + JAM_COST * self.standing[m] as f32);
-                if c < self.cost[m] {
+                if self.stamp[m] != search || c < self.cost[m] {
+                    self.stamp[m] = search;
                     self.cost[m] = c;
                     self.from[m] = k as u32;
                     self.open.push((key(c + heuristic(m)), m as u32));
                 }
             }
         }
-        if self.from[goal] == u32::MAX && goal != start {
+        if !reached {
             return None;
         }
         self.path.clear();
@@ -196,7 +235,7 @@ impl JamMap {
                 aim = Some(c);
             }
         }
-        Some(aim.unwrap_or(to))
+        Some(aim.unwrap_or(target))
     }
 }
 
@@ -276,6 +315,30 @@ mod tests {
         let from = Vec2::new(0.2, 3.2);
         let aim = map.way_round(from, Vec2::new(0.2, -15.0)).unwrap();
         assert!(aim.y > from.y, "{aim}");
+    }
+
+    #[test]
+    fn a_far_goal_is_sought_locally_and_searches_do_not_leak_into_each_other() {
+        let mut map = JamMap::default();
+        map.reset(60.0);
+        cluster(&mut map, Vec2::ZERO, 4.0);
+        // The goal 50 m beyond the cluster: the same way round as towards one just past it.
+        let from = Vec2::new(-6.0, 0.3);
+        let near = map.way_round(from, Vec2::new(10.0, 0.3)).unwrap();
+        let far = map.way_round(from, Vec2::new(55.0, 0.3)).unwrap();
+        assert!(far.y.abs() > 3.5 && far.x > from.x, "{far}");
+        assert!(!map.blocks(from, far), "{far}");
+        assert_eq!(near.y.signum(), far.y.signum(), "{near} {far}");
+        // Searched again after others, the same answer.
+        for _ in 0..3 {
+            map.way_round(Vec2::new(6.0, -0.3), Vec2::new(-55.0, -0.3));
+        }
+        assert_eq!(map.way_round(from, Vec2::new(55.0, 0.3)), Some(far));
+        // With no jam at all the way is straight on.
+        let mut open = JamMap::default();
+        open.reset(60.0);
+        let aim = open.way_round(from, Vec2::new(55.0, 0.3)).unwrap();
+        assert!((aim.y - 0.3).abs() < 1.0 && aim.x > from.x + 6.0, "{aim}");
     }
 
     #[test]

@@ -349,8 +349,8 @@ pub enum Steering {
     /// The former rule ([`separation`]): headings only (separation and look-ahead) and a
     /// cadence cut when someone is close ahead; no walls, never stops. Kept to compare with
     /// (the overlay's switch, `agewalk scenario plaza --steering separation`): its bodies walk
-    /// through each other where the crowd is dense (1,000 agents on the 50 m plaza: 5.3 % of
-    /// agent-frames overlapping, against the speed model's 4.6 %).
+    /// through each other where the crowd is dense (3,000 agents on the 50 m plaza: 24 % of
+    /// agent-frames overlapping, against the speed model's 8.9 %).
     Separation,
     /// The collision-free speed model ([`avoidance`]) with walls: a heading and a wanted
     /// speed, which the walk meets by shorter, slower steps and by stopping. The default: the
@@ -608,8 +608,9 @@ pub fn steer(
         return;
     }
     peds.clear();
-    // People standing in the way, for the plaza's wanderers' ways round them.
-    let detour = dynamics.detour;
+    // People standing in the way, for the plaza's wanderers' ways round them (none in a
+    // scenario without wanderers).
+    let detour = dynamics.detour && config.agents > 0;
     if detour {
         jam.reset(config.half_size);
         for (walker, _, transform, ..) in &agents {

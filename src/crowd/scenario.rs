@@ -340,6 +340,16 @@ fn check(
     }
 }
 
+/// A density asked for (the ring's, the plaza's), persons/m².
+fn check_density(density: f32) -> Result<(), ScenarioError> {
+    check(
+        "--density",
+        "between 0.01 and 5 persons/m²",
+        density,
+        (0.01..=5.0).contains(&density),
+    )
+}
+
 /// Builds the scene of `kind` with `options`.
 pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, ScenarioError> {
     if let Some(s) = options.seconds {
@@ -428,12 +438,7 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                 Some(n) => n as f32 / area,
                 None => options.density.unwrap_or(1.0),
             };
-            check(
-                "--density",
-                "between 0.01 and 5 persons/m²",
-                density,
-                (0.01..=5.0).contains(&density),
-            )?;
+            check_density(density)?;
             let n = ((density * area).round() as usize).max(1);
             let (r0, r1) = RING_RADII_M;
             let margin = 0.22;
@@ -682,12 +687,7 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
         ScenarioKind::Plaza => {
             let agents = options.agents.unwrap_or(300);
             if let Some(density) = options.density {
-                check(
-                    "--density",
-                    "between 0.01 and 5 persons/m²",
-                    density,
-                    (0.01..=5.0).contains(&density),
-                )?;
+                check_density(density)?;
                 scene.plaza_half_size = 0.5 * (agents.max(1) as f32 / density).sqrt();
                 scene.density = Some(density);
             }
@@ -743,6 +743,34 @@ mod tests {
     }
 
     #[test]
+    fn the_plaza_is_sized_for_its_density() {
+        let plaza = |agents, density| {
+            build(
+                ScenarioKind::Plaza,
+                &ScenarioOptions {
+                    agents,
+                    density,
+                    ..ScenarioOptions::default()
+                },
+            )
+            .unwrap()
+        };
+        // The demo's 50 m square unless a density is asked for.
+        assert_eq!(plaza(Some(1000), None).plaza_half_size, 25.0);
+        let scene = plaza(Some(500), Some(0.4));
+        let side = 2.0 * scene.plaza_half_size;
+        assert!((500.0 / (side * side) - 0.4).abs() < 1e-4, "{side} m");
+        assert_eq!(scene.plaza_agents, 500);
+        // The benches stand beside the smaller square.
+        assert!(
+            scene
+                .walls
+                .iter()
+                .all(|w| w.distance(Vec2::ZERO) > scene.plaza_half_size)
+        );
+    }
+
+    #[test]
     fn bad_options_are_refused() {
         let bad = ScenarioOptions {
             density: Some(9.0),
@@ -750,6 +778,10 @@ mod tests {
         };
         assert!(matches!(
             build(ScenarioKind::Ring, &bad),
+            Err(ScenarioError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            build(ScenarioKind::Plaza, &bad),
             Err(ScenarioError::OutOfRange { .. })
         ));
         let crowded = ScenarioOptions {

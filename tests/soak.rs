@@ -32,10 +32,14 @@ fn two_minute_soak_of_a_thousand_agents_passes_every_check() {
     assert!(report.plants > 1000 * 4 * 70, "{} plants", report.plants);
     let problems = report.problems(0.5e-3);
     assert!(problems.is_empty(), "{problems:?}");
+    // Agents wait for each other in the plaza's dense centre (the problems above include any
+    // held in place for over a minute: walking straight into those standing, 138 of 1,000 were
+    // held over 20 s within two minutes); the measure sees them wait at all.
+    assert!(report.longest_held_s >= 1.0, "{} s", report.longest_held_s);
 }
 
-/// The checks can fail: a report with a moved foot, a stray agent, a drifted phase or grown
-/// memory lists each.
+/// The checks can fail: a report with a moved foot, a stray agent, a drifted phase, a jam or
+/// grown memory lists each.
 #[test]
 fn soak_checks_report_each_problem() {
     let good = SoakReport {
@@ -53,6 +57,8 @@ fn soak_checks_report_each_problem() {
         worst_phase_error: 1e-6,
         rss_kb: (10_000, 10_100),
         rss_by_minute_kb: vec![10_100],
+        longest_held_s: 12.0,
+        agents_held_long: 0,
     };
     assert!(good.problems(0.5e-3).is_empty());
     let bad = SoakReport {
@@ -62,9 +68,11 @@ fn soak_checks_report_each_problem() {
         out_of_bounds_agent_frames: 2,
         worst_phase_error: f64::NAN,
         rss_kb: (10_000, 30_000),
+        longest_held_s: 95.0,
+        agents_held_long: 3,
         ..good.clone()
     };
-    assert_eq!(bad.problems(0.5e-3).len(), 6, "{:?}", bad.problems(0.5e-3));
+    assert_eq!(bad.problems(0.5e-3).len(), 7, "{:?}", bad.problems(0.5e-3));
 }
 
 /// Everything an agent's future depends on and everything it shows, as bits.

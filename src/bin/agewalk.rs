@@ -126,6 +126,10 @@ struct SoakArgs {
     /// Largest planted-foot drift that passes, millimetres.
     #[arg(long, default_value_t = 0.5)]
     drift_mm: f32,
+    /// The crowd's walkers walk straight into people standing in their way instead of routing
+    /// round them (to see the jam the soak's waiting check catches).
+    #[arg(long)]
+    no_detour: bool,
 }
 
 #[derive(clap::Args)]
@@ -415,7 +419,7 @@ fn scenario(args: &ScenarioArgs) -> Result<(), Failure> {
 
 fn soak(args: &SoakArgs) -> Result<(), Failure> {
     use agewalk::crowd::CrowdConfig;
-    use agewalk::crowd::soak::{self, SoakConfig};
+    use agewalk::crowd::soak::{self, SoakConfig, SoakReport};
     let path = args
         .file
         .clone()
@@ -438,6 +442,7 @@ fn soak(args: &SoakArgs) -> Result<(), Failure> {
         },
         seconds: minutes * 60.0,
         threads: args.threads,
+        detour: !args.no_detour,
         ..SoakConfig::default()
     };
     eprintln!(
@@ -479,6 +484,13 @@ fn soak(args: &SoakArgs) -> Result<(), Failure> {
     println!(
         "phase: worst difference of the reference agents from the closed form {:.2e} cycles",
         report.worst_phase_error
+    );
+    println!(
+        "waiting: the longest a crowd agent stayed within {:.1} m of one place {:.0} s; {} held over {:.0} s",
+        SoakReport::HELD_WITHIN_M,
+        report.longest_held_s,
+        report.agents_held_long,
+        SoakReport::HELD_BOUND_S
     );
     println!(
         "memory: resident {} kB after 1 s, {} kB at the end",

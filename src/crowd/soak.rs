@@ -11,14 +11,20 @@
 //! - **no accumulator drift**: [`REFERENCE_AGENTS`] extra agents walk on the spot, far from the
 //!   plaza, at constant tempos; their `f32` gait phase is compared with the closed form
 //!   `phase₀ + frames · step · tempo / cycle` (a product in `f64`, not the system's running sum);
+//! - **no jam** (each simulated second): no crowd agent's pelvis stays within
+//!   [`SoakReport::HELD_WITHIN_M`] of one place for over [`SoakReport::HELD_BOUND_S`] (the
+//!   plaza's wanderers wait for each other for seconds; walking straight into people standing,
+//!   `agewalk soak --minutes 5 --no-detour`, 544 of 1,000 were held over a minute, the longest
+//!   251 s; routing round them, the longest 26 s);
 //!
 //! and every simulated minute: the process's resident memory (Linux `/proc/self/statm`).
 
 use std::time::Instant;
 
+use bevy::platform::collections::HashMap;
 use bevy::prelude::*;
 
-use super::{CrowdAgent, CrowdConfig, CrowdPlugin};
+use super::{CrowdAgent, CrowdConfig, CrowdDynamics, CrowdPlugin};
 use crate::age::AgeParams;
 use crate::ecs::feet::CrowdPlantCheck;
 use crate::ecs::{AgeWalk, BaseClip, WalkMode, Walker, WalkerPose};
@@ -41,6 +47,9 @@ pub struct SoakConfig {
     pub step_s: f64,
     /// Compute threads (`None`: one per core).
     pub threads: Option<usize>,
+    /// Whether the crowd routes round people standing in its way
+    /// ([`super::CrowdDynamics::detour`]; default on, as in the demo).
+    pub detour: bool,
 }
 
 impl Default for SoakConfig {
@@ -53,6 +62,7 @@ impl Default for SoakConfig {
             seconds: 3600.0,
             step_s: 1.0 / 60.0,
             threads: None,
+            detour: true,
         }
     }
 }
@@ -90,6 +100,13 @@ pub struct SoakReport {
     pub rss_kb: (u64, u64),
     /// Resident memory at each simulated minute (kB).
     pub rss_by_minute_kb: Vec<u64>,
+    /// The longest time a crowd agent's pelvis stayed within [`SoakReport::HELD_WITHIN_M`] of
+    /// one place (s, sampled each simulated second): wanderers with random goals are held that
+    /// long only by a jam.
+    pub longest_held_s: f64,
+    /// Crowd agents held in place for over [`SoakReport::HELD_BOUND_S`] at some time (must be
+    /// 0).
+    pub agents_held_long: u64,
 }
 
 impl SoakReport {
@@ -99,10 +116,18 @@ impl SoakReport {
     /// How far a planted point may get from where its plant began (m).
     pub const PLANT_DRIFT_BOUND_M: f32 = 2e-3;
 
+    /// An agent that stays within this distance (m) of a place is held there.
+    pub const HELD_WITHIN_M: f32 = 0.5;
+
+    /// The longest an agent may be held in place (s): people wait for each other a few
+    /// seconds; a minute is a jam.
+    pub const HELD_BOUND_S: f64 = 60.0;
+
     /// Every check passed: planted feet moving at most `slide_bound_m` a frame and
     /// [`SoakReport::PLANT_DRIFT_BOUND_M`] over a plant, nothing non-finite or out of bounds,
-    /// the phase within `1e-6` cycles of its closed form, and memory at the end at most 8 MiB
-    /// above its value after the first second.
+    /// the phase within `1e-6` cycles of its closed form, no agent held in place for over
+    /// [`SoakReport::HELD_BOUND_S`], and memory at the end at most 8 MiB above its value after
+    /// the first second.
     pub fn problems(&self, slide_bound_m: f32) -> Vec<String> {
         let mut p = Vec::new();
         if self.worst_planted_slide_m.is_nan() || self.worst_planted_slide_m > slide_bound_m {
@@ -141,6 +166,14 @@ impl SoakReport {
                 self.worst_phase_error
             ));
         }
+        if self.agents_held_long > 0 {
+            p.push(format!(
+                "{} agents were held in place for over {:.0} s (longest {:.0} s): a jam",
+                self.agents_held_long,
+                Self::HELD_BOUND_S,
+                self.longest_held_s
+            ));
+        }
         let (start, end) = self.rss_kb;
         if start > 0 && end > start + 8 * 1024 {
             p.push(format!("resident memory grew from {start} kB to {end} kB"));
@@ -169,7 +202,11 @@ pub fn run(
     let mut app =
         crate::ecs::headless_app_with_threads(clip.clone(), config.step_s, config.threads);
     app.add_plugins(CrowdPlugin)
-        .insert_resource(config.crowd.clone());
+        .insert_resource(config.crowd.clone())
+        .insert_resource(CrowdDynamics {
+            detour: config.detour,
+            ..CrowdDynamics::default()
+        });
     app.finish();
     app.cleanup();
     // The reference agents: on the spot, far from the plaza, at constant tempos.
@@ -210,14 +247,20 @@ pub fn run(
         worst_phase_error: 0.0,
         rss_kb: (0, 0),
         rss_by_minute_kb: Vec::new(),
+        longest_held_s: 0.0,
+        agents_held_long: 0,
     };
+    // Per crowd agent: where it was last seen more than `HELD_WITHIN_M` from the place before,
+    // the frame then, and whether it has been counted as held long.
+    let mut held: HashMap<Entity, (Vec3, u64, bool)> = HashMap::default();
+    let per_second = (1.0 / config.step_s).round().max(1.0) as u64;
     let mut feet = CrowdPlantCheck::default();
     for (e, ..) in &references {
         feet.ignore(*e);
     }
     let mut crowd = app
         .world_mut()
-        .query_filtered::<&WalkerPose, bevy::ecs::query::With<CrowdAgent>>();
+        .query_filtered::<(Entity, &WalkerPose), bevy::ecs::query::With<CrowdAgent>>();
     // Frames in which the reference agents' phase advanced (the first update has no time step).
     let mut stepped = 0u64;
     let step = f64::from(config.step_s as f32);
@@ -225,7 +268,8 @@ pub fn run(
     for frame in 1..=frames {
         app.update();
         feet.observe(app.world_mut());
-        for p in crowd.iter(app.world()) {
+        let sample = frame.is_multiple_of(per_second);
+        for (e, p) in crowd.iter(app.world()) {
             if p.world.positions.is_empty() {
                 continue;
             }
@@ -234,6 +278,19 @@ pub fn run(
                 continue;
             }
             let at = p.world.positions[pelvis];
+            if sample {
+                let (place, since, counted) = held.entry(e).or_insert((at, frame, false));
+                let flat = Vec3::new(at.x - place.x, 0.0, at.z - place.z);
+                if flat.length() > SoakReport::HELD_WITHIN_M {
+                    (*place, *since, *counted) = (at, frame, false);
+                }
+                let held_s = (frame - *since) as f64 * config.step_s;
+                report.longest_held_s = report.longest_held_s.max(held_s);
+                if held_s > SoakReport::HELD_BOUND_S && !*counted {
+                    *counted = true;
+                    report.agents_held_long += 1;
+                }
+            }
             let extent = at.x.abs().max(at.z.abs());
             report.max_extent_m = report.max_extent_m.max(extent);
             if extent > half + SoakReport::BOUNDS_MARGIN_M {

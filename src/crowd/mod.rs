@@ -151,6 +151,13 @@ impl Default for CrowdConfig {
     }
 }
 
+/// Above this density (persons/m²) the plaza's centre jams on the speed model, even routing
+/// round people standing: with uniformly random goals the centre is about five times as dense
+/// as the mean. On the 50 m plaza (seed 1), agents held in place over the last 10 s: 1,000
+/// (0.4 /m²) 8–13 after 120–300 s; 1,500 (0.6) 24, 2,000 (0.8) 127 and 3,000 (1.2) 513 after
+/// 90 s (`agewalk scenario plaza --agents N --seconds T`). The overlay warns above it.
+pub const CROWDED_PLAZA_DENSITY: f32 = 0.6;
+
 /// One member of the crowd.
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct CrowdAgent {

@@ -11,7 +11,9 @@ use bevy::prelude::*;
 use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
 
 use crate::age::model::speed_ratio;
-use crate::crowd::{AgeMix, CrowdAgent, CrowdConfig, CrowdDynamics, DECADES, Steering};
+use crate::crowd::{
+    AgeMix, CROWDED_PLAZA_DENSITY, CrowdAgent, CrowdConfig, CrowdDynamics, DECADES, Steering,
+};
 use crate::ecs::{AgeWalkSettings, AgeWalkTiming, ClipLoadStatus};
 use crate::render::{DECADE_COLOURS, DebugDraw};
 
@@ -290,6 +292,19 @@ fn panel(
                 state.pending.posture_mix = None;
             }
             ui.add(egui::Slider::new(&mut state.pending.agents, 1..=3000).text("agents"));
+            let side = 2.0 * state.pending.half_size;
+            let density = state.pending.agents as f32 / (side * side).max(1.0);
+            ui.label(format!("{density:.2} persons/m² on the {side:.0} m plaza"));
+            if density > CROWDED_PLAZA_DENSITY {
+                ui.colored_label(
+                    egui::Color32::from_rgb(230, 170, 60),
+                    if dynamics.steering == Steering::SpeedModel {
+                        "crowded: with goals crossing every way, the centre jams"
+                    } else {
+                        "crowded: bodies pass through each other at the centre"
+                    },
+                );
+            }
             ui.horizontal(|ui| {
                 if ui.button("apply").clicked() {
                     *config = state.pending.clone();

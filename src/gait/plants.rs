@@ -19,6 +19,11 @@
 //! come down) are left out before the trim: a foot first seen with its heel raised (an agent
 //! spawned in mid-stride) would otherwise have the last frames of its first touch-down, still
 //! coming down 2 mm above where it rests, counted as planted.
+//!
+//! A run over 1,024 frames (a foot standing, not walking) is measured as it goes, so a foot
+//! that stands for an hour costs kilobytes: its core's start is fixed by the lowest height
+//! known then, and all but its last 256 frames are measured and dropped (a test holds this to
+//! the whole run's judgement, bit for bit but for the mean's rounding).
 
 use glam::Vec3;
 
@@ -112,7 +117,57 @@ impl PlantReport {
 
 /// The planted frames whose room a point's run buffer keeps after a plant (about 4 s at 60
 /// frames a second, a few plants' worth); a longer plant's room is given back when it ends.
+/// Also the frames a folded run keeps at its end (see [`FOLD_AT_FRAMES`]).
 const KEPT_RUN_FRAMES: usize = 256;
+
+/// A run this long (frames; 17 s at 60 a second: a foot standing, not walking) is measured as it
+/// goes: its core's first frame is fixed by the lowest height known then, the pairs of frames
+/// before the last [`KEPT_RUN_FRAMES`] are measured and dropped, so a foot standing for an hour
+/// costs a few kilobytes, not an hour of frames. Shorter runs are judged whole when they end.
+const FOLD_AT_FRAMES: usize = 1024;
+
+/// What a plant's core measured: its slides and drift, frame pair by frame pair.
+#[derive(Clone, Copy, Debug, Default)]
+struct CoreMeasure {
+    /// The core's first position (drift is measured from it).
+    start: Vec3,
+    worst_slide_m: f32,
+    worst_slide_mps: f32,
+    worst_slide_at: Option<u64>,
+    worst_drift_m: f32,
+    slide_sum: f64,
+    frames: usize,
+}
+
+impl CoreMeasure {
+    /// The pair `a` → `b` (positions and time steps), `b` at frame `at`.
+    fn pair(&mut self, a: (Vec3, f32), b: (Vec3, f32), at: u64) {
+        let flat = |a: Vec3, b: Vec3| glam::Vec2::new(a.x - b.x, a.z - b.z).length();
+        let slide = flat(b.0, a.0);
+        if b.1 > 0.0 && slide / b.1 > self.worst_slide_mps {
+            self.worst_slide_mps = slide / b.1;
+            self.worst_slide_at = Some(at);
+        }
+        self.worst_slide_m = self.worst_slide_m.max(slide);
+        self.worst_drift_m = self.worst_drift_m.max(flat(b.0, self.start));
+        self.slide_sum += f64::from(slide);
+        self.frames += 1;
+    }
+}
+
+/// A long run being measured as it goes (see [`FOLD_AT_FRAMES`]): the run buffer's first entry
+/// is the last frame measured.
+#[derive(Clone, Copy, Debug, Default)]
+struct Fold {
+    /// Frames of the run dropped from the buffer's front (the run's index of the buffer's
+    /// first entry).
+    dropped: usize,
+    /// Frames at the run's start left out as not low (by the lowest height at the fold).
+    lead: usize,
+    /// Time of the dropped frames after the lead (s).
+    dropped_s: f32,
+    measure: CoreMeasure,
+}
 
 /// A run of planted frames (positions and time steps), its first frame and whether it began
 /// within the warm-up.
@@ -133,6 +188,8 @@ struct Track {
     /// Runs that ended within [`PlantCheckParams::settle_s`], waiting to be judged: each with
     /// its first frame and whether it began within the warm-up.
     pending: Vec<PendingRun>,
+    /// The current run, if long enough to be measured as it goes.
+    fold: Option<Fold>,
 }
 
 /// The plant check of one walker (or any set of points moving together): see the module docs.
@@ -143,6 +200,9 @@ pub struct PlantCheck {
     report: PlantReport,
     slide_sum: f64,
     frame: u64,
+    /// Runs this long are measured as they go ([`FOLD_AT_FRAMES`]; tests turn it off to
+    /// compare).
+    fold_at: usize,
 }
 
 impl PlantCheck {
@@ -160,6 +220,7 @@ impl PlantCheck {
             report: PlantReport::default(),
             slide_sum: 0.0,
             frame: 0,
+            fold_at: FOLD_AT_FRAMES,
         }
     }
 
@@ -193,6 +254,12 @@ impl PlantCheck {
                     t.run_in_warmup = t.seen_s < self.params.warmup_s;
                 }
                 t.run.push((p, dt));
+                if t.run.len() >= self.fold_at
+                    && !t.run_in_warmup
+                    && t.seen_s >= self.params.settle_s
+                {
+                    self.fold(i);
+                }
             } else {
                 self.close(i);
             }
@@ -236,6 +303,14 @@ impl PlantCheck {
     /// point's lowest height has settled.
     fn close(&mut self, i: usize) {
         let t = &mut self.tracks[i];
+        if let Some(fold) = t.fold.take() {
+            let mut run = std::mem::take(&mut t.run);
+            self.judge_folded(i, &mut run, fold);
+            run.clear();
+            run.shrink_to(KEPT_RUN_FRAMES);
+            self.tracks[i].run = run;
+            return;
+        }
         if t.seen_s < self.params.settle_s && !t.run.is_empty() {
             t.pending
                 .push((std::mem::take(&mut t.run), t.run_start, t.run_in_warmup));
@@ -249,6 +324,80 @@ impl PlantCheck {
         run.clear();
         run.shrink_to(KEPT_RUN_FRAMES);
         self.tracks[i].run = run;
+    }
+
+    /// Measures the long run of point `i` so far, but for its last [`KEPT_RUN_FRAMES`], and
+    /// drops the measured frames (see [`FOLD_AT_FRAMES`]).
+    fn fold(&mut self, i: usize) {
+        let params = self.params;
+        let t = &mut self.tracks[i];
+        if t.fold.is_none() {
+            // The core's start, as `judge` would find it now.
+            let low = t.lowest + params.height_m;
+            let lead = t.run.iter().take_while(|r| r.0.y > low).count();
+            let rest = &t.run[lead..];
+            let mean_dt = rest.iter().map(|r| r.1).sum::<f32>() / rest.len().max(1) as f32;
+            if mean_dt.is_nan() || mean_dt <= 0.0 {
+                return;
+            }
+            let first = lead + (params.trim_s / mean_dt).ceil() as usize;
+            if first + 2 + KEPT_RUN_FRAMES >= t.run.len() {
+                return;
+            }
+            let dropped_s = t.run[lead..first].iter().map(|r| r.1).sum();
+            t.run.drain(..first);
+            t.fold = Some(Fold {
+                dropped: first,
+                lead,
+                dropped_s,
+                measure: CoreMeasure {
+                    start: t.run[0].0,
+                    ..CoreMeasure::default()
+                },
+            });
+        }
+        let Some(fold) = t.fold.as_mut() else {
+            return;
+        };
+        let end = t.run.len() - KEPT_RUN_FRAMES;
+        let base = t.run_start + fold.dropped as u64;
+        for k in 1..end {
+            fold.measure.pair(t.run[k - 1], t.run[k], base + k as u64);
+        }
+        // Keep the last frame measured: the next pair begins with it.
+        let drained = end - 1;
+        fold.dropped_s += t.run[..drained].iter().map(|r| r.1).sum::<f32>();
+        fold.dropped += drained;
+        t.run.drain(..drained);
+    }
+
+    /// Measures the rest of a long run of point `i` (see [`FOLD_AT_FRAMES`]) when it ends: its
+    /// end judged by the lowest height known now, as [`PlantCheck::judge`] does.
+    fn judge_folded(&mut self, i: usize, run: &mut Vec<(Vec3, f32)>, mut fold: Fold) {
+        let low = self.tracks[i].lowest + self.params.height_m;
+        let tail = run.iter().rev().take_while(|r| r.0.y > low).count();
+        run.truncate(run.len() - tail);
+        let frames = fold.dropped - fold.lead + run.len();
+        let duration = fold.dropped_s + run.iter().map(|r| r.1).sum::<f32>();
+        if frames < 2 || duration < self.params.min_plant_s {
+            return;
+        }
+        let trim = (self.params.trim_s / (duration / frames as f32)).ceil() as usize;
+        let end = run.len().saturating_sub(trim);
+        let base = self.tracks[i].run_start + fold.dropped as u64;
+        for k in 1..end {
+            fold.measure.pair(run[k - 1], run[k], base + k as u64);
+        }
+        let m = fold.measure;
+        self.report.plants += 1;
+        if m.worst_slide_mps > self.report.worst_slide_mps {
+            self.report.worst_slide_mps = m.worst_slide_mps;
+            self.report.worst_slide_at = m.worst_slide_at.map(|f| (i, f));
+        }
+        self.report.worst_slide_m = self.report.worst_slide_m.max(m.worst_slide_m);
+        self.report.worst_drift_m = self.report.worst_drift_m.max(m.worst_drift_m);
+        self.slide_sum += m.slide_sum;
+        self.report.planted_frames += m.frames;
     }
 
     /// Judges point `i`'s runs kept while its lowest height settled.
@@ -315,6 +464,65 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    /// A foot that walks, stands for `stand` frames (creeping and wobbling a little, sinking
+    /// 1 mm over the stand), then walks on; frame times vary a little.
+    fn walk_stand_walk(stand: usize) -> (Vec<Vec3>, Vec<f32>) {
+        let mut points = stepping(300, 0.0);
+        let at = *points.last().unwrap();
+        for k in 0..stand {
+            let t = k as f32;
+            points.push(Vec3::new(
+                at.x + 2e-4 * (t * 0.37).sin(),
+                at.y - 1e-3 * t / stand as f32,
+                at.z + 1e-6 * t + 1e-4 * (t * 0.11).cos(),
+            ));
+        }
+        let back = points.len();
+        points.extend(
+            stepping(300, 0.0)
+                .into_iter()
+                .map(|p| p + Vec3::Z * (at.z + 1.0)),
+        );
+        let dts = (0..points.len())
+            .map(|k| (1.0 + 0.2 * ((k as f32) * 0.7).sin()) / 60.0)
+            .collect();
+        assert!(back > 300);
+        (points, dts)
+    }
+
+    #[test]
+    fn a_long_stand_measured_as_it_goes_reads_as_judged_whole() {
+        for stand in [1500, 1023 + 300, 5000] {
+            let (points, dts) = walk_stand_walk(stand);
+            let run = |fold_at: usize| {
+                let mut c = PlantCheck::new(1, PlantCheckParams::default());
+                c.fold_at = fold_at;
+                let mut room = 0;
+                for (p, dt) in points.iter().zip(&dts) {
+                    c.push(*dt, &[*p]);
+                    room = room.max(c.tracks[0].run.len());
+                }
+                (c.finish(), room)
+            };
+            let (whole, whole_room) = run(usize::MAX);
+            let (folded, folded_room) = run(FOLD_AT_FRAMES);
+            assert!(
+                whole.plants > 2 && whole.planted_frames > stand - 10,
+                "{whole:?}"
+            );
+            assert_eq!(folded.plants, whole.plants);
+            assert_eq!(folded.planted_frames, whole.planted_frames);
+            assert_eq!(folded.worst_slide_m, whole.worst_slide_m);
+            assert_eq!(folded.worst_slide_mps, whole.worst_slide_mps);
+            assert_eq!(folded.worst_drift_m, whole.worst_drift_m);
+            assert_eq!(folded.worst_slide_at, whole.worst_slide_at);
+            assert!((folded.mean_slide_m - whole.mean_slide_m).abs() <= 1e-6 * whole.mean_slide_m);
+            // And it held at most a fold's worth of frames, where the whole run held them all.
+            assert!(folded_room <= FOLD_AT_FRAMES, "{folded_room}");
+            assert!(whole_room >= stand - 10, "{whole_room}");
+        }
     }
 
     fn check(points: &[Vec3]) -> PlantReport {

@@ -486,11 +486,11 @@ fn soak(args: &SoakArgs) -> Result<(), Failure> {
         report.worst_phase_error
     );
     println!(
-        "waiting: the longest a crowd agent stayed within {:.1} m of one place {:.0} s; {} held over {:.0} s",
+        "waiting: the longest a crowd agent stayed within {:.1} m of one place {:.0} s; held over {:.0} s {} times",
         SoakReport::HELD_WITHIN_M,
         report.longest_held_s,
-        report.agents_held_long,
-        SoakReport::HELD_BOUND_S
+        SoakReport::HELD_BOUND_S,
+        report.agents_held_long
     );
     println!(
         "memory: resident {} kB after 1 s, {} kB at the end",

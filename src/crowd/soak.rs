@@ -14,8 +14,8 @@
 //! - **no jam** (each simulated second): no crowd agent's pelvis stays within
 //!   [`SoakReport::HELD_WITHIN_M`] of one place for over [`SoakReport::HELD_BOUND_S`] (the
 //!   plaza's wanderers wait for each other for seconds; walking straight into people standing,
-//!   `agewalk soak --minutes 5 --no-detour`, 544 of 1,000 were held over a minute, the longest
-//!   251 s; routing round them, the longest 26 s);
+//!   `agewalk soak --minutes 5 --no-detour`, agents were held over a minute 544 times, the
+//!   longest 251 s; routing round them, the longest 26 s);
 //!
 //! and every simulated minute: the process's resident memory (Linux `/proc/self/statm`).
 
@@ -104,8 +104,8 @@ pub struct SoakReport {
     /// one place (s, sampled each simulated second): wanderers with random goals are held that
     /// long only by a jam.
     pub longest_held_s: f64,
-    /// Crowd agents held in place for over [`SoakReport::HELD_BOUND_S`] at some time (must be
-    /// 0).
+    /// Times a crowd agent was held in place for over [`SoakReport::HELD_BOUND_S`] (an agent
+    /// held twice, with a walk between, counts twice; must be 0).
     pub agents_held_long: u64,
 }
 
@@ -168,9 +168,9 @@ impl SoakReport {
         }
         if self.agents_held_long > 0 {
             p.push(format!(
-                "{} agents were held in place for over {:.0} s (longest {:.0} s): a jam",
-                self.agents_held_long,
+                "agents were held in place for over {:.0} s {} times (longest {:.0} s): a jam",
                 Self::HELD_BOUND_S,
+                self.agents_held_long,
                 self.longest_held_s
             ));
         }

@@ -20,9 +20,9 @@
 //! spawned in mid-stride) would otherwise have the last frames of its first touch-down, still
 //! coming down 2 mm above where it rests, counted as planted.
 //!
-//! A run over 1,024 frames (a foot standing, not walking) is measured as it goes, so a foot
+//! A run over 512 frames (a foot standing, not walking) is measured as it goes, so a foot
 //! that stands for an hour costs kilobytes: its core's start is fixed by the lowest height
-//! known then, and all but its last 256 frames are measured and dropped (a test holds this to
+//! known then, and all but its last 128 frames are measured and dropped (a test holds this to
 //! the whole run's judgement, bit for bit but for the mean's rounding).
 
 use glam::Vec3;
@@ -115,16 +115,16 @@ impl PlantReport {
     }
 }
 
-/// The planted frames whose room a point's run buffer keeps after a plant (about 4 s at 60
+/// The planted frames whose room a point's run buffer keeps after a plant (about 2 s at 60
 /// frames a second, a few plants' worth); a longer plant's room is given back when it ends.
 /// Also the frames a folded run keeps at its end (see [`FOLD_AT_FRAMES`]).
-const KEPT_RUN_FRAMES: usize = 256;
+const KEPT_RUN_FRAMES: usize = 128;
 
-/// A run this long (frames; 17 s at 60 a second: a foot standing, not walking) is measured as it
-/// goes: its core's first frame is fixed by the lowest height known then, the pairs of frames
+/// A run this long (frames; 8.5 s at 60 a second: a foot standing, not walking) is measured as
+/// it goes: its core's first frame is fixed by the lowest height known then, the pairs of frames
 /// before the last [`KEPT_RUN_FRAMES`] are measured and dropped, so a foot standing for an hour
 /// costs a few kilobytes, not an hour of frames. Shorter runs are judged whole when they end.
-const FOLD_AT_FRAMES: usize = 1024;
+const FOLD_AT_FRAMES: usize = 512;
 
 /// What a plant's core measured: its slides and drift, frame pair by frame pair.
 #[derive(Clone, Copy, Debug, Default)]
@@ -494,7 +494,7 @@ mod tests {
 
     #[test]
     fn a_long_stand_measured_as_it_goes_reads_as_judged_whole() {
-        for stand in [1500, 1023 + 300, 5000] {
+        for stand in [700, 511 + 300, 1500, 5000] {
             let (points, dts) = walk_stand_walk(stand);
             let run = |fold_at: usize| {
                 let mut c = PlantCheck::new(1, PlantCheckParams::default());

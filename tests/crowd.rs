@@ -13,6 +13,15 @@ fn app(config: CrowdConfig) -> App {
     app
 }
 
+/// 80 agents on a 20 m plaza (0.2 /m²).
+fn eighty_on_a_small_plaza() -> App {
+    app(CrowdConfig {
+        agents: 80,
+        half_size: 10.0,
+        ..Default::default()
+    })
+}
+
 fn agents(app: &mut App) -> Vec<(Entity, CrowdAgent, Vec3)> {
     let mut q = app.world_mut().query::<(Entity, &CrowdAgent, &Transform)>();
     let mut v: Vec<_> = q
@@ -45,11 +54,7 @@ fn the_mix_sets_the_ages() {
 
 #[test]
 fn agents_walk_to_goals_around_each_other_with_feet_planted() {
-    let mut app = app(CrowdConfig {
-        agents: 80,
-        half_size: 10.0,
-        ..Default::default()
-    });
+    let mut app = eighty_on_a_small_plaza();
     let mut close = 0usize;
     let mut pairs = 0usize;
     let mut goals_changed = 0usize;
@@ -111,11 +116,7 @@ fn agents_walk_to_goals_around_each_other_with_feet_planted() {
 fn switching_the_steering_at_run_time_hands_every_agent_to_the_new_one() {
     use agewalk::crowd::{CrowdDynamics, Steering};
     use agewalk::ecs::WalkSteering;
-    let mut app = app(CrowdConfig {
-        agents: 80,
-        half_size: 10.0,
-        ..Default::default()
-    });
+    let mut app = eighty_on_a_small_plaza();
     assert_eq!(
         app.world().resource::<CrowdDynamics>().steering,
         Steering::SpeedModel,

@@ -48,8 +48,8 @@ pub const MAX_EXPANDED: usize = 4000;
 #[derive(Clone, Debug, Default)]
 pub struct JamMap {
     origin: Vec2,
+    /// Cells along each side (the map is square).
     width: usize,
-    height: usize,
     standing: Vec<u16>,
     cost: Vec<f32>,
     from: Vec<u32>,
@@ -70,18 +70,18 @@ impl JamMap {
         let n = ((2.0 * half) / CELL_M).ceil() as usize + 2;
         self.origin = Vec2::splat(-half - CELL_M);
         self.width = n;
-        self.height = n;
         self.standing.clear();
         self.standing.resize(n * n, 0);
     }
 
-    fn cell_of(&self, p: Vec2) -> Option<(usize, usize)> {
+    /// The index of the cell `p` is in (row by row), if on the map.
+    fn cell_of(&self, p: Vec2) -> Option<usize> {
         let c = (p - self.origin) / CELL_M;
         if !(c.x >= 0.0 && c.y >= 0.0) {
             return None;
         }
         let (x, y) = (c.x as usize, c.y as usize);
-        (x < self.width && y < self.height).then_some((x, y))
+        (x < self.width && y < self.width).then_some(y * self.width + x)
     }
 
     fn centre(&self, k: usize) -> Vec2 {
@@ -92,17 +92,15 @@ impl JamMap {
     /// Counts an agent at `p` moving at `speed` (m/s), if it is standing.
     pub fn add(&mut self, p: Vec2, speed: f32) {
         if speed < STANDING_SPEED
-            && let Some((x, y)) = self.cell_of(p)
+            && let Some(k) = self.cell_of(p)
         {
-            let k = y * self.width + x;
             self.standing[k] = self.standing[k].saturating_add(1);
         }
     }
 
     /// Standing agents counted in the cell of `p` (0 outside the map).
     pub fn standing_at(&self, p: Vec2) -> u16 {
-        self.cell_of(p)
-            .map_or(0, |(x, y)| self.standing[y * self.width + x])
+        self.cell_of(p).map_or(0, |k| self.standing[k])
     }
 
     /// Whether the straight way from `from` towards `to` crosses a jammed cell within
@@ -119,7 +117,7 @@ impl JamMap {
         (1..=steps).any(|s| {
             let p = from + dir * (len * s as f32 / steps as f32);
             let c = self.cell_of(p);
-            c != own && c.is_some_and(|(x, y)| self.standing[y * self.width + x] >= JAMMED_COUNT)
+            c != own && c.is_some_and(|k| self.standing[k] >= JAMMED_COUNT)
         })
     }
 
@@ -141,7 +139,6 @@ impl JamMap {
         }
         let (start, goal) = (self.cell_of(from)?, self.cell_of(target)?);
         let w = self.width;
-        let (start, goal) = (start.1 * w + start.0, goal.1 * w + goal.0);
         let n = self.standing.len();
         // Costs and links are valid where stamped with this search's number: no clearing of
         // the whole grid per search.
@@ -191,7 +188,7 @@ impl JamMap {
                 (-1, -1),
             ] {
                 let (nx, ny) = (x + dx, y + dy);
-                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= self.height {
+                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= w {
                     continue;
                 }
                 let m = ny as usize * w + nx as usize;

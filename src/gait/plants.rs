@@ -135,13 +135,13 @@ struct CoreMeasure {
     worst_slide_mps: f32,
     worst_slide_at: Option<u64>,
     worst_drift_m: f32,
-    slide_sum: f64,
     frames: usize,
 }
 
 impl CoreMeasure {
-    /// The pair `a` → `b` (positions and time steps), `b` at frame `at`.
-    fn pair(&mut self, a: (Vec3, f32), b: (Vec3, f32), at: u64) {
+    /// The pair `a` → `b` (positions and time steps), `b` at frame `at`; its slide added to
+    /// `slide_sum`.
+    fn pair(&mut self, a: (Vec3, f32), b: (Vec3, f32), at: u64, slide_sum: &mut f64) {
         let flat = |a: Vec3, b: Vec3| glam::Vec2::new(a.x - b.x, a.z - b.z).length();
         let slide = flat(b.0, a.0);
         if b.1 > 0.0 && slide / b.1 > self.worst_slide_mps {
@@ -150,7 +150,7 @@ impl CoreMeasure {
         }
         self.worst_slide_m = self.worst_slide_m.max(slide);
         self.worst_drift_m = self.worst_drift_m.max(flat(b.0, self.start));
-        self.slide_sum += f64::from(slide);
+        *slide_sum += f64::from(slide);
         self.frames += 1;
     }
 }
@@ -167,6 +167,8 @@ struct Fold {
     /// Time of the dropped frames after the lead (s).
     dropped_s: f32,
     measure: CoreMeasure,
+    /// The measured slides' sum (m).
+    slide_sum: f64,
 }
 
 /// A run of planted frames (positions and time steps), its first frame and whether it began
@@ -354,6 +356,7 @@ impl PlantCheck {
                     start: t.run[0].0,
                     ..CoreMeasure::default()
                 },
+                slide_sum: 0.0,
             });
         }
         let Some(fold) = t.fold.as_mut() else {
@@ -362,7 +365,9 @@ impl PlantCheck {
         let end = t.run.len() - KEPT_RUN_FRAMES;
         let base = t.run_start + fold.dropped as u64;
         for k in 1..end {
-            fold.measure.pair(t.run[k - 1], t.run[k], base + k as u64);
+            let (a, b) = (t.run[k - 1], t.run[k]);
+            fold.measure
+                .pair(a, b, base + k as u64, &mut fold.slide_sum);
         }
         // Keep the last frame measured: the next pair begins with it.
         let drained = end - 1;
@@ -386,9 +391,15 @@ impl PlantCheck {
         let end = run.len().saturating_sub(trim);
         let base = self.tracks[i].run_start + fold.dropped as u64;
         for k in 1..end {
-            fold.measure.pair(run[k - 1], run[k], base + k as u64);
+            fold.measure
+                .pair(run[k - 1], run[k], base + k as u64, &mut fold.slide_sum);
         }
-        let m = fold.measure;
+        self.slide_sum += fold.slide_sum;
+        self.count(i, &fold.measure);
+    }
+
+    /// Counts a measured plant core of point `i` in the report.
+    fn count(&mut self, i: usize, m: &CoreMeasure) {
         self.report.plants += 1;
         if m.worst_slide_mps > self.report.worst_slide_mps {
             self.report.worst_slide_mps = m.worst_slide_mps;
@@ -396,7 +407,6 @@ impl PlantCheck {
         }
         self.report.worst_slide_m = self.report.worst_slide_m.max(m.worst_slide_m);
         self.report.worst_drift_m = self.report.worst_drift_m.max(m.worst_drift_m);
-        self.slide_sum += m.slide_sum;
         self.report.planted_frames += m.frames;
     }
 
@@ -422,21 +432,15 @@ impl PlantCheck {
             let trim = (self.params.trim_s / mean_dt).ceil() as usize;
             if run.len() > 2 * trim + 1 {
                 let core = &run[trim..run.len() - trim];
-                let start = core[0].0;
-                let flat = |a: Vec3, b: Vec3| glam::Vec2::new(a.x - b.x, a.z - b.z).length();
-                self.report.plants += 1;
+                let mut m = CoreMeasure {
+                    start: core[0].0,
+                    ..CoreMeasure::default()
+                };
                 let first = run_start + trim as u64;
                 for (k, w) in core.windows(2).enumerate() {
-                    let slide = flat(w[1].0, w[0].0);
-                    if w[1].1 > 0.0 && slide / w[1].1 > self.report.worst_slide_mps {
-                        self.report.worst_slide_mps = slide / w[1].1;
-                        self.report.worst_slide_at = Some((i, first + k as u64 + 1));
-                    }
-                    self.report.worst_slide_m = self.report.worst_slide_m.max(slide);
-                    self.report.worst_drift_m = self.report.worst_drift_m.max(flat(w[1].0, start));
-                    self.slide_sum += f64::from(slide);
-                    self.report.planted_frames += 1;
+                    m.pair(w[0], w[1], first + k as u64 + 1, &mut self.slide_sum);
                 }
+                self.count(i, &m);
             }
         }
     }

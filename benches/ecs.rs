@@ -6,7 +6,11 @@
 //! - `crowd_update/agewalk_scalar/N`: the same with each agent deformed alone
 //!   (`AgeWalkSettings::lanes` off), the baseline in the same run;
 //! - `joint_output/entities/N`: the same plus copying every joint into its own entity's
-//!   `GlobalTransform` (31 joint entities per agent), the alternative to the buffer.
+//!   `GlobalTransform` (31 joint entities per agent), the alternative to the buffer;
+//! - `crowd_update_lod/{every_1,every_2,every_4,mixed}/N`: the update-rate level of detail
+//!   (`AnimateEvery`), never the headline figure: every agent computed every frame (the
+//!   baseline in the same run), every 2nd, every 4th frame, and a crowd as a camera sees it
+//!   (a quarter near at every frame, a quarter at every 2nd, half far at every 4th).
 //!
 //! Run with `cargo bench --bench ecs`.
 
@@ -44,6 +48,23 @@ fn copy_to_joint_entities(
 
 fn crowd(clip: &BaseClip, n: usize, joint_entities: bool) -> App {
     crowd_with(clip, n, joint_entities, true)
+}
+
+/// A crowd whose agent `i` is computed every `every(i)`th frame.
+fn crowd_every(clip: &BaseClip, n: usize, every: impl Fn(usize) -> u8) -> App {
+    let mut app = agewalk::ecs::headless_app(clip.clone(), 1.0 / 60.0);
+    let agents = agewalk::ecs::spawn_age_grid(app.world_mut(), n);
+    for (i, agent) in agents.into_iter().enumerate() {
+        app.world_mut()
+            .entity_mut(agent)
+            .insert(agewalk::ecs::AnimateEvery(every(i)));
+    }
+    app.finish();
+    app.cleanup();
+    for _ in 0..10 {
+        app.update();
+    }
+    app
 }
 
 fn crowd_with(clip: &BaseClip, n: usize, joint_entities: bool, lanes: bool) -> App {
@@ -91,6 +112,25 @@ fn benches(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("agewalk_scalar", n), &n, |b, _| {
             b.iter(|| app.update());
         });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("crowd_update_lod");
+    g.sample_size(20).measurement_time(Duration::from_secs(4));
+    type Mix = fn(usize) -> u8;
+    let mixes: [(&str, Mix); 4] = [
+        ("every_1", |_| 1),
+        ("every_2", |_| 2),
+        ("every_4", |_| 4),
+        // Near, middle, far: 1, 2, 4, 4 in turn.
+        ("mixed", |i| [1, 2, 4, 4][i % 4]),
+    ];
+    for n in [10000, 20000, 50000] {
+        for (name, mix) in mixes {
+            let mut app = crowd_every(&clip, n, mix);
+            g.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
+                b.iter(|| app.update());
+            });
+        }
     }
     g.finish();
     let mut g = c.benchmark_group("joint_output");

@@ -7,6 +7,9 @@
 //!   same run);
 //! - `frame/agewalk_no_detour/N`: the demo's steering without the way round people standing
 //!   (`CrowdDynamics::detour` off: what routing round costs in the frame);
+//! - `frame/agewalk_rate_lod/N`: `frame/agewalk` with the demo's update-rate level of detail
+//!   (`RateDistances::DEMO`: walks beyond 20 m from the camera computed every 2nd frame,
+//!   beyond 40 m every 4th); `frame/agewalk` computes every walk every frame, the headline;
 //! - `frame/boxes/N`: the old box mannequins (about 25 entities per agent);
 //! - `frame/bevy_skinned/N`: Bevy's own path for the same bodies: the base cycle as an
 //!   `AnimationClip` played by an `AnimationPlayer` on each agent's 31 joint entities, the
@@ -32,7 +35,7 @@ use std::time::Duration;
 
 use agewalk::crowd::{CrowdConfig, CrowdDynamics, CrowdPlugin, Steering};
 use agewalk::ecs::{AgeWalkPlugin, BaseClip};
-use agewalk::render::{BodyPlugin, BoxMannequinPlugin, OffscreenPlugin};
+use agewalk::render::{BodyPlugin, BoxMannequinPlugin, OffscreenPlugin, RateDistances};
 use bevy::mesh::skinning::{SkinnedMesh, SkinnedMeshInverseBindposes};
 use bevy::prelude::*;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -50,6 +53,8 @@ enum Drawn {
     BodiesSeparation,
     /// The demo's steering without the way round people standing.
     BodiesNoDetour,
+    /// The demo with far walks computed less often.
+    BodiesRateLod,
     /// The same with the box mannequins.
     Boxes,
     /// Bevy's animation and skinning.
@@ -126,6 +131,9 @@ fn app(agents: usize, drawn: Drawn) -> App {
     } else {
         app.add_plugins(BodyPlugin);
     }
+    if drawn == Drawn::BodiesRateLod {
+        app.insert_resource(RateDistances::DEMO);
+    }
     agewalk::ecs::share_clip(&mut app, clip);
     warm(app)
 }
@@ -191,6 +199,7 @@ fn frame(c: &mut Criterion) {
             ("agewalk", Drawn::Bodies),
             ("agewalk_separation", Drawn::BodiesSeparation),
             ("agewalk_no_detour", Drawn::BodiesNoDetour),
+            ("agewalk_rate_lod", Drawn::BodiesRateLod),
             ("boxes", Drawn::Boxes),
             ("bevy_skinned", Drawn::BevySkinned),
             ("agewalk_walk_only", Drawn::WalkOnly),

@@ -7,6 +7,7 @@
 //! cargo run --release --features demo --example crowd -- [--agents N] [--seed S] [--clip FILE.bvh]
 //!     [--screenshot OUT.png --frames K] [--no-overlay] [--markers] [--close | --eye-level]
 //!     [--offscreen] [--size WxH] [--colour-by-age] [--boxes] [--scenario NAME] [--record DIR]
+//!     [--full-rate] [--step-s S]
 //! ```
 //!
 //! `--scenario` loads one of the standard pedestrian scenarios (rimea1, ring, rimea6, rimea7,
@@ -24,7 +25,7 @@ use agewalk::crowd::{CrowdConfig, CrowdPlugin};
 use agewalk::ecs::{AgeWalkPlugin, BaseClip};
 use agewalk::overlay::{OverlayMessage, OverlayPlugin, Selected};
 use agewalk::render::{
-    BodyPlugin, BoxMannequinPlugin, DebugDraw, ScreenshotAndExit, ScreenshotPlugin,
+    BodyPlugin, BoxMannequinPlugin, DebugDraw, RateDistances, ScreenshotAndExit, ScreenshotPlugin,
 };
 use bevy::asset::RenderAssetUsages;
 use bevy::camera_controller::free_camera::{FreeCamera, FreeCameraPlugin};
@@ -94,6 +95,15 @@ struct Args {
     /// Start with this agent (by index) picked, its window open.
     #[arg(long)]
     select: Option<u32>,
+    /// Advance time by this many seconds a frame, whatever the frame took (a fixed step: under
+    /// software rendering a frame takes about a second, so by default the walk steps at its
+    /// longest step, 1/15 s, and far walks are computed every frame).
+    #[arg(long, value_name = "S")]
+    step_s: Option<f64>,
+    /// Compute every agent's walk every frame (by default those beyond 20 m from the camera
+    /// are computed every 2nd frame, beyond 40 m every 4th, and shown interpolated between).
+    #[arg(long)]
+    full_rate: bool,
 }
 
 fn main() -> AppExit {
@@ -155,6 +165,19 @@ fn main() -> AppExit {
             fps: 60.0,
         });
     }
+    if let Some(step) = args.step_s {
+        if !(step > 0.0 && step <= 1.0) {
+            eprintln!("crowd: --step-s must be in (0, 1] s, got {step}");
+            return AppExit::from_code(2);
+        }
+        if args.record.is_some() {
+            eprintln!("crowd: --record steps 1/60 s a frame itself; leave out --step-s");
+            return AppExit::from_code(2);
+        }
+        app.insert_resource(bevy::time::TimeUpdateStrategy::ManualDuration(
+            std::time::Duration::from_secs_f64(step),
+        ));
+    }
     if let Some(m) = message {
         app.insert_resource(OverlayMessage(m));
     }
@@ -171,6 +194,11 @@ fn main() -> AppExit {
         app.add_plugins(BoxMannequinPlugin);
     } else {
         app.add_plugins(BodyPlugin);
+        // Far walks computed less often; every frame when recording (the recorded walk is the
+        // scenario runner's) or when asked.
+        if args.record.is_none() && !args.full_rate {
+            app.insert_resource(RateDistances::DEMO);
+        }
     }
     app.insert_resource(DebugDraw {
         stance_markers: args.markers,

@@ -8,7 +8,8 @@
 //!
 //! It prints the wall time per measured frame (for a quick look; the benchmarks are the figures).
 //! `AGEWALK_THREADS=n` sets the compute pool's worker threads; `AGEWALK_LANES=0` deforms each
-//! agent alone instead of four at a time (`AgeWalkSettings::lanes`).
+//! agent alone instead of four at a time (`AgeWalkSettings::lanes`); `AGEWALK_EVERY=n` computes
+//! every agent's walk every `n`th frame only (`AnimateEvery`, the update-rate level of detail).
 
 use agewalk::ecs::BaseClip;
 
@@ -27,7 +28,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .resource_mut::<agewalk::ecs::AgeWalkSettings>()
             .lanes = false;
     }
-    agewalk::ecs::spawn_age_grid(app.world_mut(), agents);
+    let spawned = agewalk::ecs::spawn_age_grid(app.world_mut(), agents);
+    if let Some(every) = std::env::var("AGEWALK_EVERY")
+        .ok()
+        .and_then(|n| n.parse().ok())
+    {
+        for agent in spawned {
+            app.world_mut()
+                .entity_mut(agent)
+                .insert(agewalk::ecs::AnimateEvery(every));
+        }
+    }
     app.finish();
     app.cleanup();
     for _ in 0..warm {

@@ -65,7 +65,7 @@ impl AgeSpec {
 /// [`super::AgeWalkSettings::blend_s`], with no jump.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Reflect)]
 #[reflect(Component, Default, Debug, PartialEq, Clone)]
-#[require(WalkMode, WalkSteering, Walker, WalkerPose, Transform)]
+#[require(WalkMode, WalkSteering, Walker, WalkerPose, Transform, AnimateEvery)]
 pub enum AgeWalk {
     /// A person of this age: the clip's calibrated age model gives the parameters.
     Age(AgeSpec),
@@ -281,6 +281,145 @@ impl WalkSteering {
 #[reflect(Component, Debug, PartialEq, Clone)]
 pub struct Stature(pub f32);
 
+/// The most frames between two computed walks of one agent ([`AnimateEvery`]).
+pub const MAX_ANIMATE_EVERY: u8 = 8;
+
+/// An update-rate level of detail: this agent's walk is computed every `n`th frame (1, the
+/// default: every frame; clamped to 1..=[`MAX_ANIMATE_EVERY`], 0 counting as 1), and shown
+/// in the frames between by moving its joints and [`Transform`] in even steps towards the
+/// next computed pose. Each computed frame walks on to the time of the agent's next one (its
+/// walk is that far ahead of what is shown), so the agent is shown on time; a joint standing
+/// still in both poses (a planted foot) stands exactly still, but a landing, sampled every
+/// `n` frames, comes down at the interval's mean speed rather than easing in (at 4, the plant
+/// check reads a few millimetres in the landing frame; at 2, under half a millimetre). For
+/// agents far from the camera, where nobody sees the lower rate; the crowd demo's renderer
+/// sets it by the distance to the camera (`render::RateDistances`, with the `demo` feature).
+///
+/// Agents' computed frames are spread by entity, so a crowd at `n = 4` computes about a
+/// quarter of its walks each frame. A new `n` takes effect at the end of the interval shown
+/// (within the old `n` frames), so the rate changes, to every frame too, without a jump;
+/// writing the agent's [`Transform`] or [`Walker::phase`] computes it in that frame, shown
+/// as computed. The steering sees what is shown, and what it asks takes effect from the
+/// agent's next computed frame: an agent at `n = 4` reacts up to 4 frames later.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Reflect)]
+#[reflect(Component, Default, Debug, PartialEq, Clone)]
+pub struct AnimateEvery(pub u8);
+
+impl Default for AnimateEvery {
+    fn default() -> AnimateEvery {
+        AnimateEvery(1)
+    }
+}
+
+impl AnimateEvery {
+    /// The frames between computed walks in effect: the value clamped to
+    /// 1..=[`MAX_ANIMATE_EVERY`].
+    pub fn effective(self) -> u8 {
+        self.0.clamp(1, MAX_ANIMATE_EVERY)
+    }
+}
+
+/// What a computed frame of an agent at a lower update rate does with its pose.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) enum RateStep {
+    /// Shown as computed: at every frame again, or after a teleport (the frames at the lower
+    /// rate start from it in the next frame).
+    #[default]
+    AsIs,
+    /// The first of the lower rate: a segment from the pose shown in the last frame.
+    Enter,
+    /// The next segment, from the pose shown now (the last computed) to the new one.
+    Continue,
+}
+
+/// What [`AnimateEvery`] keeps per agent between computed frames. The agent's walk is computed
+/// ahead of the frames shown: each computed frame walks on to the time of the agent's next
+/// computed frame, and the frames till then are shown part-way from the pose shown now to it,
+/// so the agent is shown on time and a change of rate (to every frame too) takes effect at the
+/// end of a segment without a jump.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RateState {
+    /// The rate of the segment shown (0 or 1: none, every frame).
+    pub(crate) every: u8,
+    /// Computed this frame (set by `advance_phase` for agents at a lower rate), and how.
+    pub(crate) due: bool,
+    pub(crate) step: RateStep,
+    /// How far the walk is ahead of the frame shown (s).
+    pub(crate) ahead_s: f32,
+    /// Frames of the segment shown so far, and its length in frames.
+    pub(crate) since: u8,
+    pub(crate) span: u8,
+    /// The end of the segment shown (what the agent's state is at): its pose and transform.
+    /// Each frame shown moves the agent's pose its share of the way there.
+    pub(crate) next: ModelPose,
+    pub(crate) next_transform: Transform,
+    /// The transform shown as the lower rate began (the first segment's start).
+    pub(crate) entered_from: Transform,
+    /// `next` holds a segment's end.
+    pub(crate) filled: bool,
+}
+
+impl RateState {
+    /// Whether the agent's walk has any lower-rate state to follow or end.
+    pub(crate) fn in_use(&self) -> bool {
+        self.every > 1 || self.filled
+    }
+
+    /// A new frame of `dt` at `every` (the agent's tick `tick` spreads the computed frames
+    /// over the crowd): the time to walk now (at most `max_step`), or `None` to show the frame
+    /// part-way along the segment. A new rate takes effect at the end of the segment shown;
+    /// `restart` (a teleport, a phase set from outside) computes at once.
+    pub(crate) fn begin_frame(
+        &mut self,
+        every: u8,
+        tick: u32,
+        dt: f32,
+        max_step: f32,
+        restart: bool,
+    ) -> Option<f32> {
+        self.ahead_s -= dt;
+        self.since = self.since.saturating_add(1);
+        self.due = !self.filled || restart || self.since >= self.span;
+        if !self.due {
+            return None;
+        }
+        self.every = every;
+        // On to the agent's next tick at the rate: `every` frames from a computed frame on
+        // time, fewer to get on time.
+        let span = every.max(1) - (tick % u32::from(every.max(1))) as u8;
+        // Shown as computed: at every frame, after a teleport, and entering the lower rate on
+        // the frame before a tick (the first segment starts from it).
+        if every <= 1 || restart || (!self.filled && span == 1) {
+            self.step = RateStep::AsIs;
+            let walk = (-self.ahead_s).clamp(0.0, max_step);
+            self.ahead_s = (self.ahead_s + walk).max(0.0);
+            return Some(walk);
+        }
+        // Entering the lower rate, the segment starts at the pose shown in the last frame and
+        // this frame is its first; the computed pose is that of the segment's last frame,
+        // where the next segment starts.
+        let (ahead, since) = if self.filled {
+            self.step = RateStep::Continue;
+            (f32::from(span) * dt, 0)
+        } else {
+            self.step = RateStep::Enter;
+            (f32::from(span - 1) * dt, 1)
+        };
+        (self.since, self.span) = (since, span);
+        // Never a longer step than at every frame (`every` is at most what fits); time not
+        // walked for the cap is lost, as in a hitch.
+        let walk = (ahead - self.ahead_s).clamp(0.0, max_step);
+        self.ahead_s = (self.ahead_s + walk).max(0.0);
+        Some(walk)
+    }
+
+    /// The share of what is left of the segment that this frame moves (1 over the frames left,
+    /// this one included): even steps along it.
+    pub(crate) fn step_share(&self) -> f32 {
+        1.0 / f32::from(self.span.saturating_sub(self.since).saturating_add(1))
+    }
+}
+
 /// The clip this agent walks, instead of the shared [`super::AgeWalkClip`]. Adding, changing or
 /// removing it switches the agent's walk at once, its planted feet kept where they are.
 #[derive(Component, Clone, Debug, PartialEq, Eq, Reflect)]
@@ -419,6 +558,9 @@ pub struct Walker {
     pub(crate) scale_target: f32,
     /// The map from the lock's (clip-sized) space to the agent's space: `A + scale · p`.
     pub(crate) space_offset: Vec3,
+    /// The update-rate level of detail's state ([`AnimateEvery`]).
+    #[reflect(ignore)]
+    pub(crate) rate: RateState,
 }
 
 impl Default for Walker {
@@ -472,6 +614,7 @@ impl Default for Walker {
             scale: 1.0,
             scale_target: 1.0,
             space_offset: Vec3::ZERO,
+            rate: RateState::default(),
         }
     }
 }
@@ -583,6 +726,12 @@ impl Walker {
     /// Whether the agent has walked a frame (it has a clip, parameters and a place).
     pub fn is_started(&self) -> bool {
         self.started
+    }
+
+    /// Whether the agent's walk was computed this frame: false only for a frame shown
+    /// interpolated at a lower update rate ([`AnimateEvery`]).
+    pub fn computed_this_frame(&self) -> bool {
+        !self.rate.in_use() || self.rate.due
     }
 }
 

@@ -263,6 +263,7 @@ impl Plugin for AgeWalkPlugin {
             .register_type::<WalkSteering>()
             .register_type::<WalkClip>()
             .register_type::<super::components::Stature>()
+            .register_type::<super::components::AnimateEvery>()
             .register_type::<Walker>()
             .register_type::<WalkerPose>()
             .register_type::<AgeWalkSettings>()

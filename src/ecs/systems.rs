@@ -11,10 +11,10 @@ use glam::Quat;
 
 use super::asset::BaseClip;
 use super::components::{
-    AgeWalk, ClipKey, GaitState, SPEED_FACTOR_RANGE, SPEED_RESPONSE_S, START_SPEED_MPS,
-    STOP_SPEED_MPS, Stature, TURN_ON_SPOT_ABOVE_RAD, TURN_ON_SPOT_AFTER_S, TURN_ON_SPOT_CADENCE,
-    TURN_ON_SPOT_WITHIN_RAD, TURN_WISH_FRAMES, WALK_OFF_ABOVE_RAD, WALK_OFF_WITHIN_RAD, WalkClip,
-    WalkMode, WalkSteering, Walker, WalkerPose,
+    AgeWalk, AnimateEvery, ClipKey, GaitState, RateStep, SPEED_FACTOR_RANGE, SPEED_RESPONSE_S,
+    START_SPEED_MPS, STOP_SPEED_MPS, Stature, TURN_ON_SPOT_ABOVE_RAD, TURN_ON_SPOT_AFTER_S,
+    TURN_ON_SPOT_CADENCE, TURN_ON_SPOT_WITHIN_RAD, TURN_WISH_FRAMES, WALK_OFF_ABOVE_RAD,
+    WALK_OFF_WITHIN_RAD, WalkClip, WalkMode, WalkSteering, Walker, WalkerPose,
 };
 use super::plugin::{AgeWalkSettings, ClipLoadStatus, ClipRevisions, SharedClip};
 use crate::age::stature::{SCALE_RANGE, froude_tempo, stature_m};
@@ -247,18 +247,79 @@ pub fn advance_phase(
     time: Res<Time>,
     clips: Res<Assets<BaseClip>>,
     settings: Res<AgeWalkSettings>,
-    mut agents: Query<(&mut Walker, &WalkSteering)>,
+    mut frame: Local<u32>,
+    mut agents: Query<AdvancedAgent>,
 ) {
-    let dt = time.delta_secs().clamp(0.0, settings.max_step_s);
+    let frame_dt = time.delta_secs().clamp(0.0, settings.max_step_s);
     // The share of the wanted turn taken this frame (`TURN_RESPONSE_S`).
-    let turn_share = 1.0 - (-dt / TURN_RESPONSE_S).exp();
-    agents.par_iter_mut().for_each(|(mut w, steer)| {
-        if w.resolved.is_none() {
-            return;
-        }
-        let Some(base) = bound_clip(&clips, &w) else {
-            return;
-        };
+    let frame_turn_share = 1.0 - (-frame_dt / TURN_RESPONSE_S).exp();
+    *frame = frame.wrapping_add(1);
+    let frame = *frame;
+    // A lower update rate walks several frames in one step: at most as many as fit in the
+    // longest step (a walk of 0.27 s in one step, every 4th frame at 15 a second, tore the
+    // bodies apart).
+    let fit = if frame_dt > 0.0 {
+        (settings.max_step_s / frame_dt + 1e-3)
+            .floor()
+            .clamp(1.0, 255.0) as u8
+    } else {
+        u8::MAX
+    };
+    agents
+        .par_iter_mut()
+        .for_each(|(entity, mut w, steer, every, transform)| {
+            if w.resolved.is_none() {
+                return;
+            }
+            // An agent at a lower update rate walks on to its next computed frame in one step,
+            // or is shown part-way there (which needs nothing else of it).
+            let every = every.map_or(1, |e| e.effective()).min(fit);
+            let dt = if every > 1 || w.rate.in_use() {
+                let moved = w.written.is_some_and(|t| t != *transform);
+                let phase_set = w.phase.to_bits() != w.phase_written.to_bits();
+                let restart = moved || phase_set || !w.started;
+                let tick = frame.wrapping_add(entity.index_u32());
+                match w
+                    .rate
+                    .begin_frame(every, tick, frame_dt, settings.max_step_s, restart)
+                {
+                    Some(walk) => walk,
+                    None => return,
+                }
+            } else {
+                frame_dt
+            };
+            let Some(base) = bound_clip(&clips, &w) else {
+                return;
+            };
+            let turn_share = if dt == frame_dt {
+                frame_turn_share
+            } else {
+                1.0 - (-dt / TURN_RESPONSE_S).exp()
+            };
+            advance_walker(&mut w, steer, base, dt, turn_share, &settings);
+        });
+}
+
+/// An agent as [`advance_phase`] sees it.
+type AdvancedAgent<'a> = (
+    Entity,
+    &'a mut Walker,
+    &'a WalkSteering,
+    Option<&'a AnimateEvery>,
+    &'a Transform,
+);
+
+/// [`advance_phase`] for one agent over a time step of `dt`.
+fn advance_walker(
+    w: &mut Walker,
+    steer: &WalkSteering,
+    base: &BaseClip,
+    dt: f32,
+    turn_share: f32,
+    settings: &AgeWalkSettings,
+) {
+    {
         let cycle = base.cycle();
         w.time_step = dt;
         if w.blend < 1.0 {
@@ -269,7 +330,7 @@ pub fn advance_phase(
             };
             w.current = blend_params(&w.from, &w.target, w.blend);
         }
-        let wish = follow_wish(&mut w, steer.desired_heading);
+        let wish = follow_wish(w, steer.desired_heading);
         // Turn on one foot only: in double support the body cannot turn about one planted foot
         // without dragging the other. (Before the first frame the heading comes from the spawn
         // transform, in `animate`.)
@@ -330,7 +391,7 @@ pub fn advance_phase(
         // A body of another size walks at the clip's Froude number: cadence over √scale.
         let base_tempo = steer.effective_tempo_scale() * froude_tempo(w.scale);
         w.free_speed = base.age_model.speed_of(&w.current, cycle.speed()) * base_tempo * w.scale;
-        w.gait_factor = follow_speed(&mut w, steer, dt, cycle);
+        w.gait_factor = follow_speed(w, steer, dt, cycle);
         // Stepping on the spot has its own cadence (its stride is none). The closing step of
         // a stop is a brisk one: its cadence rises, as its stride shrinks, to at least
         // CLOSING_STEP_CADENCE (at the walk ratio's cadence for the speed where a walk stops,
@@ -386,7 +447,7 @@ pub fn advance_phase(
         }
         w.phase = phase;
         w.phase_written = w.phase;
-    });
+    }
 }
 
 /// The wanted speed followed: the speed factor smoothed towards the steering's, and the
@@ -984,20 +1045,29 @@ pub fn animate(
     } else {
         JointSet::NoFingers
     };
-    let mut animated: Vec<Animated> = agents
-        .iter_mut()
-        .filter_map(|(mode, w, p, transform)| {
-            let clip = w.clip.filter(|_| w.resolved.is_some())?.id;
-            Some(Animated {
-                clip,
-                base: clips.get(clip)?,
-                mode: *mode,
-                w: w.into_inner(),
-                p: p.into_inner(),
-                transform,
-            })
-        })
-        .collect();
+    let mut animated: Vec<Animated> = Vec::with_capacity(agents.iter().len());
+    // Agents at a lower update rate ([`AnimateEvery`]) not computed this frame.
+    let mut between: Vec<Between> = Vec::new();
+    for (mode, w, p, transform) in agents.iter_mut() {
+        let Some(clip) = w.clip.filter(|_| w.resolved.is_some()).map(|k| k.id) else {
+            continue;
+        };
+        if w.rate.in_use() && !w.rate.due {
+            between.push((w.into_inner(), p.into_inner(), transform));
+            continue;
+        }
+        let Some(base) = clips.get(clip) else {
+            continue;
+        };
+        animated.push(Animated {
+            clip,
+            base,
+            mode: *mode,
+            w: w.into_inner(),
+            p: p.into_inner(),
+            transform,
+        });
+    }
     // Lanes share a skeleton: the agents grouped by clip (usually one, or already in order).
     if !animated.is_sorted_by_key(|a| a.clip) {
         animated.sort_by_key(|a| a.clip);
@@ -1022,7 +1092,98 @@ pub fn animate(
                 }
             });
         }
+        for chunk in between.chunks_mut(BETWEEN_BATCH) {
+            tasks.spawn(async move {
+                for (w, p, transform) in chunk {
+                    show_between(w, p, transform);
+                }
+            });
+        }
     });
+}
+
+/// An agent shown between two computed frames: its walker, pose and transform.
+type Between<'a> = (&'a mut Walker, &'a mut WalkerPose, Mut<'a, Transform>);
+
+/// Agents per task of the frames shown between computed ones (about 300 instructions each).
+const BETWEEN_BATCH: usize = 512;
+
+/// An agent at a lower update rate, in a frame between two computed ones: its joints and
+/// transform move their share of the way to the segment's end (even steps along it).
+fn show_between(w: &mut Walker, p: &mut WalkerPose, transform: &mut Mut<Transform>) {
+    let r = &w.rate;
+    if !r.filled {
+        return;
+    }
+    let s = r.step_share();
+    p.world.move_towards(&r.next, s);
+    let (a, b) = (**transform, r.next_transform);
+    let shown = Transform {
+        translation: a.translation + (b.translation - a.translation) * s,
+        // Turns about +Y a few frames apart: the normalised lerp.
+        rotation: a.rotation.lerp(b.rotation, s),
+        scale: a.scale,
+    };
+    if **transform != shown {
+        **transform = shown;
+    }
+    w.written = Some(shown);
+}
+
+/// Before a computed frame of an agent at a lower update rate. Entering it, the pose shown
+/// now is kept to start the first segment; within it, the agent's state is at the end of the
+/// segment shown, whose pelvis is the one thing of the pose before the frame that the frame
+/// reads (a change of scale keeps its ground point): every joint is written anew.
+fn before_compute(w: &mut Walker, p: &mut WalkerPose, pelvis: usize) {
+    let r = &mut w.rate;
+    if r.step == RateStep::Enter {
+        r.next.clone_from(&p.world);
+    } else if r.filled {
+        if p.world.positions.len() == r.next.positions.len() && pelvis < r.next.positions.len() {
+            p.world.positions[pelvis] = r.next.positions[pelvis];
+        } else {
+            p.world.clone_from(&r.next);
+        }
+    }
+}
+
+/// After a computed frame of an agent at a lower update rate: the new pose ends the segment
+/// to show, which starts at the pose kept (the last computed, or the one shown as the lower
+/// rate began), and this frame is shown along it; a pose computed as it is (back at every
+/// frame, or a teleport) is shown so, and back at every frame the pose kept is dropped.
+fn after_compute(w: &mut Walker, p: &mut WalkerPose, transform: &mut Mut<Transform>) {
+    let computed = **transform;
+    let r = &mut w.rate;
+    match r.step {
+        RateStep::AsIs if r.every <= 1 => {
+            *r = Default::default();
+            return;
+        }
+        RateStep::AsIs => {
+            r.filled = false;
+            return;
+        }
+        RateStep::Enter | RateStep::Continue => {}
+    }
+    // The new pose to the segment's end, the pose kept (its start) to the agent's pose.
+    std::mem::swap(&mut r.next, &mut p.world);
+    let start = match r.step {
+        RateStep::Enter => r.entered_from,
+        _ => r.next_transform,
+    };
+    r.next_transform = computed;
+    r.filled = true;
+    let shown = Transform {
+        scale: computed.scale,
+        ..start
+    };
+    if **transform != shown {
+        **transform = shown;
+    }
+    w.written = Some(shown);
+    if r.step == RateStep::Enter {
+        show_between(w, p, transform);
+    }
 }
 
 /// [`animate`] for up to [`LANES`] agents of one clip: each agent's steps before the
@@ -1039,6 +1200,12 @@ fn animate_group(
     let pelvis = cycle.joints().pelvis;
     for a in group.iter_mut() {
         let (w, p) = (&mut *a.w, &mut *a.p);
+        if w.rate.in_use() {
+            if w.rate.step == RateStep::Enter {
+                w.rate.entered_from = *a.transform;
+            }
+            before_compute(w, p, pelvis);
+        }
         if w.prepared_for != Some(w.current) || !w.prepared.is_for(deformer) {
             deformer.prepare(&w.current, &mut w.prepared);
             w.prepared_for = Some(w.current);
@@ -1119,6 +1286,9 @@ fn animate_group(
             *anchor = space.0 + space.1 * *anchor;
         }
         write_transform(w, p, pelvis, &mut a.transform);
+        if w.rate.in_use() {
+            after_compute(w, p, &mut a.transform);
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! Poses and forward kinematics: the one function that turns local joint transforms into
 //! model-space positions and rotations. The runtime, the exporter and the metrics all call it.
 
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec3, Vec4};
 
 use super::skeleton::Skeleton;
 
@@ -43,12 +43,27 @@ impl Pose {
 
 /// Model-space joint transforms: where each joint is and how it is turned, in the space of the
 /// skeleton's root parent (the agent's or the clip's space).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 pub struct ModelPose {
     /// Position per joint (metres).
     pub positions: Vec<Vec3>,
     /// Rotation per joint.
     pub rotations: Vec<Quat>,
+}
+
+impl Clone for ModelPose {
+    fn clone(&self) -> ModelPose {
+        ModelPose {
+            positions: self.positions.clone(),
+            rotations: self.rotations.clone(),
+        }
+    }
+
+    /// Into the buffers already there (the derived `clone_from` allocates anew).
+    fn clone_from(&mut self, source: &ModelPose) {
+        self.positions.clone_from(&source.positions);
+        self.rotations.clone_from(&source.rotations);
+    }
 }
 
 impl ModelPose {
@@ -72,6 +87,36 @@ impl ModelPose {
     /// True when every value is finite.
     pub fn is_finite(&self) -> bool {
         self.positions.iter().all(|p| p.is_finite()) && self.rotations.iter().all(|q| q.is_finite())
+    }
+
+    /// Moves every joint the part `s` (0..=1, clamped) of the way to `target`: positions
+    /// along the straight line, rotations by a normalised lerp on the shorter arc. A joint
+    /// already where `target` has it (a planted foot) stays exactly there; `s = 1` gives
+    /// `target` bit for bit, and steps of 1/n, 1/(n−1), …, 1/2, 1 walk a straight line from
+    /// where the pose was to `target` in n even steps. A target of other joint counts is
+    /// copied.
+    pub fn move_towards(&mut self, target: &ModelPose, s: f32) {
+        let s = if s.is_nan() { 1.0 } else { s.clamp(0.0, 1.0) };
+        let same = self.positions.len() == target.positions.len()
+            && self.rotations.len() == target.rotations.len();
+        if s >= 1.0 || !same {
+            self.clone_from(target);
+            return;
+        }
+        for (p, &q) in self.positions.iter_mut().zip(&target.positions) {
+            // `p + (q − p) · s` is p exactly where q == p.
+            *p += (q - *p) * s;
+        }
+        for (p, &q) in self.rotations.iter_mut().zip(&target.rotations) {
+            if *p == q {
+                continue;
+            }
+            let (a, b) = (Vec4::from(*p), Vec4::from(q));
+            let b = if a.dot(b) < 0.0 { -b } else { b };
+            let r = a + (b - a) * s;
+            let n2 = r.length_squared();
+            *p = Quat::from_vec4(if n2 > 1e-12 { r / n2.sqrt() } else { b });
+        }
     }
 }
 
@@ -217,5 +262,55 @@ mod tests {
         assert!((m.end_site(&s, 2) - Vec3::new(-0.5, 1.0, 0.0)).length() < 1e-6);
         // bone lengths are kept
         assert!(((m.positions[2] - m.positions[1]).length() - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn moving_towards_a_pose_keeps_a_joint_still_in_both_and_ends_exactly() {
+        let a = ModelPose {
+            positions: vec![Vec3::new(0.1, 0.0, 2.0), Vec3::new(0.3, 0.9, -1.7)],
+            rotations: vec![
+                Quat::from_rotation_y(0.4),
+                Quat::from_rotation_x(0.2) * Quat::from_rotation_z(-0.3),
+            ],
+        };
+        let mut b = a.clone();
+        b.positions[1] += Vec3::new(0.05, -0.01, 0.2);
+        // The same rotation with the other sign, then turned: the shorter arc is taken.
+        b.rotations[1] = -(Quat::from_rotation_y(0.3) * a.rotations[1]);
+        for n in [1usize, 2, 4, 8] {
+            let mut out = a.clone();
+            for k in 1..=n {
+                out.move_towards(&b, 1.0 / (n - k + 1) as f32);
+                let t = k as f32 / n as f32;
+                // Joint 0 is the same in both: exactly there all the way.
+                assert_eq!(out.positions[0], a.positions[0]);
+                assert_eq!(out.rotations[0], a.rotations[0]);
+                // Even steps along the line.
+                let want = a.positions[1].lerp(b.positions[1], t);
+                assert!((out.positions[1] - want).length() < 1e-6, "{n} {k}");
+                // The rotation moves along the 0.3 rad arc, never the long way round.
+                let from_a = rotation_angle(a.rotations[1], out.rotations[1]);
+                let to_b = rotation_angle(out.rotations[1], b.rotations[1]);
+                assert!(
+                    (from_a + to_b - 0.3).abs() < 1e-4,
+                    "{n} {k}: {from_a} + {to_b}"
+                );
+                assert!((from_a - 0.3 * t).abs() < 0.01, "{n} {k}: {from_a}");
+                assert!((out.rotations[1].length() - 1.0).abs() < 1e-6);
+            }
+            assert_eq!(out, b, "{n} steps end exactly at the target");
+        }
+        let mut out = a.clone();
+        out.move_towards(&b, 0.0);
+        assert_eq!(out, a);
+        out.move_towards(&b, f32::NAN);
+        assert_eq!(out, b);
+        // Another skeleton's pose: copied.
+        let c = ModelPose {
+            positions: vec![Vec3::ONE],
+            rotations: vec![Quat::IDENTITY],
+        };
+        out.move_towards(&c, 0.5);
+        assert_eq!(out, c);
     }
 }

@@ -208,6 +208,7 @@ fn panel(
     diagnostics: Res<DiagnosticsStore>,
     agents: Query<(&CrowdAgent, &crate::ecs::Walker, &crate::ecs::WalkerPose)>,
     mut dynamics: ResMut<CrowdDynamics>,
+    rates: Option<ResMut<crate::render::RateDistances>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     if let Some(err) = message
@@ -325,6 +326,22 @@ fn panel(
                 &mut draw.colour_by_age,
                 "colour by age (clothes in decade colours)",
             );
+            if let Some(mut rates) = rates {
+                let mut on = rates.is_on();
+                if ui
+                    .checkbox(
+                        &mut on,
+                        "far walks computed less often (every 2nd frame beyond 20 m, 4th beyond 40 m)",
+                    )
+                    .changed()
+                {
+                    *rates = if on {
+                        crate::render::RateDistances::DEMO
+                    } else {
+                        crate::render::RateDistances::OFF
+                    };
+                }
+            }
             // The plaza only: the separation rule knows no walls, a scenario's would be walked
             // through.
             if config.agents > 0 {

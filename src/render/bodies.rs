@@ -23,7 +23,7 @@ use crate::body::look::{Look, outfit_of};
 use crate::body::skinning::{self, BindPose, HEADER, Root};
 use crate::body::{self, Lod, Outfit};
 use crate::crowd::CrowdAgent;
-use crate::ecs::{AgeWalk, AgeWalkSystems, BaseClip, Walker, WalkerPose};
+use crate::ecs::{AgeWalk, AgeWalkSystems, AnimateEvery, BaseClip, Walker, WalkerPose};
 
 /// Distances (m) beyond which an agent is drawn at the medium and at the low level of detail.
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
@@ -40,6 +40,58 @@ impl Default for LodDistances {
             medium: 14.0,
             low: 40.0,
         }
+    }
+}
+
+/// Distances (m) from the camera beyond which a drawn agent's walk is computed every 2nd and
+/// every 4th frame only, shown interpolated between ([`AnimateEvery`], the update-rate level of
+/// detail), with a 10 % margin against flicker. Off by default ([`RateDistances::OFF`]); the
+/// crowd demo uses [`RateDistances::DEMO`]. While on, the rule owns the drawn agents'
+/// [`AnimateEvery`]; turned off, it sets them back to every frame once.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct RateDistances {
+    /// Every frame → every 2nd frame.
+    pub every_2: f32,
+    /// Every 2nd → every 4th frame.
+    pub every_4: f32,
+}
+
+impl RateDistances {
+    /// Every agent computed every frame.
+    pub const OFF: RateDistances = RateDistances {
+        every_2: f32::INFINITY,
+        every_4: f32::INFINITY,
+    };
+
+    /// The demo's: every 2nd frame beyond 20 m (a body is about 25 pixels tall there in a
+    /// 720-pixel view, and the frames between differ from a computed walk by under a
+    /// millimetre), every 4th beyond 40 m (the low mesh's distance, where a pixel is about
+    /// 5 cm and a landing's blur, a few millimetres, is far below one).
+    pub const DEMO: RateDistances = RateDistances {
+        every_2: 20.0,
+        every_4: 40.0,
+    };
+
+    /// Whether any agent is computed less often than every frame.
+    pub fn is_on(&self) -> bool {
+        self.every_2.is_finite() || self.every_4.is_finite()
+    }
+
+    /// The rate for an agent `d` metres from the camera (`margin` scales the distances).
+    fn every(&self, d: f32, margin: f32) -> u8 {
+        if d > self.every_4 * margin {
+            4
+        } else if d > self.every_2 * margin {
+            2
+        } else {
+            1
+        }
+    }
+}
+
+impl Default for RateDistances {
+    fn default() -> RateDistances {
+        RateDistances::OFF
     }
 }
 
@@ -161,6 +213,7 @@ impl Plugin for BodyPlugin {
         app.add_plugins(MaterialPlugin::<BodyMaterial>::default())
             .init_resource::<AgentBones>()
             .init_resource::<LodDistances>()
+            .init_resource::<RateDistances>()
             .add_systems(Startup, setup)
             .configure_sets(
                 PostUpdate,
@@ -175,7 +228,7 @@ impl Plugin for BodyPlugin {
                     (free_slots, attach_bodies, recolour)
                         .chain()
                         .in_set(BodySystems::Attach),
-                    choose_lod.in_set(BodySystems::Lod),
+                    (choose_lod, choose_rate).in_set(BodySystems::Lod),
                     fill_bones.in_set(BodySystems::Fill),
                 ),
             );
@@ -435,6 +488,36 @@ fn choose_lod(
             mesh.0 = clip.mesh(body.outfit, lod);
         }
     }
+}
+
+/// Sets each drawn agent's update rate by its distance to the camera ([`RateDistances`], with
+/// a 10 % margin either way); turned off, sets them back to every frame once.
+fn choose_rate(
+    distances: Res<RateDistances>,
+    mut was_on: Local<bool>,
+    cameras: Query<&GlobalTransform, With<Camera3d>>,
+    mut agents: Query<(&Transform, &mut AnimateEvery), With<Body>>,
+) {
+    if !distances.is_on() {
+        if std::mem::take(&mut *was_on) {
+            for (_, mut every) in &mut agents {
+                every.set_if_neq(AnimateEvery(1));
+            }
+        }
+        return;
+    }
+    *was_on = true;
+    let Some(eye) = cameras.iter().next().map(|c| c.translation()) else {
+        return;
+    };
+    agents.par_iter_mut().for_each(|(t, mut every)| {
+        let d = t.translation.distance(eye);
+        let rate = match (distances.every(d, 1.1), distances.every(d, 0.9)) {
+            (a, b) if a == b => a,
+            _ => every.0,
+        };
+        every.set_if_neq(AnimateEvery(rate));
+    });
 }
 
 /// Packs every agent's joints and header into [`AgentBones`], slots split across the compute

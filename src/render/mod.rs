@@ -16,7 +16,9 @@ mod material;
 
 use bevy::prelude::*;
 
-pub use bodies::{AgentBones, Body, BodyAssets, BodyPlugin, BodySystems, ClipBody, LodDistances};
+pub use bodies::{
+    AgentBones, Body, BodyAssets, BodyPlugin, BodySystems, ClipBody, LodDistances, RateDistances,
+};
 pub use boxes::{BoxMannequinPlugin, Mannequin, MannequinAssets, MannequinBone};
 pub use material::{
     ATTRIBUTE_BODY_JOINTS, ATTRIBUTE_BODY_REGION, ATTRIBUTE_BODY_WEIGHTS, BodyExtension,

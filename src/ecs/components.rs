@@ -349,14 +349,22 @@ pub(crate) struct RateState {
     /// Frames of the segment shown so far, and its length in frames.
     pub(crate) since: u8,
     pub(crate) span: u8,
-    /// The end of the segment shown (what the agent's state is at): its pose and transform.
-    /// Each frame shown moves the agent's pose its share of the way there.
+    /// The segment shown (made the first time the agent enters a lower rate, so an agent at
+    /// every frame carries a pointer only).
+    pub(crate) segment: Option<Box<RateSegment>>,
+    /// The segment holds an end to show.
+    pub(crate) filled: bool,
+}
+
+/// The segment an agent at a lower update rate is shown along.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RateSegment {
+    /// Its end (what the agent's state is at): pose and transform. Each frame shown moves the
+    /// agent's pose its share of the way there.
     pub(crate) next: ModelPose,
     pub(crate) next_transform: Transform,
     /// The transform shown as the lower rate began (the first segment's start).
     pub(crate) entered_from: Transform,
-    /// `next` holds a segment's end.
-    pub(crate) filled: bool,
 }
 
 impl RateState {

@@ -1112,12 +1112,12 @@ const BETWEEN_BATCH: usize = 512;
 /// transform move their share of the way to the segment's end (even steps along it).
 fn show_between(w: &mut Walker, p: &mut WalkerPose, transform: &mut Mut<Transform>) {
     let r = &w.rate;
-    if !r.filled {
+    let Some(seg) = r.segment.as_deref().filter(|_| r.filled) else {
         return;
-    }
+    };
     let s = r.step_share();
-    p.world.move_towards(&r.next, s);
-    let (a, b) = (**transform, r.next_transform);
+    p.world.move_towards(&seg.next, s);
+    let (a, b) = (**transform, seg.next_transform);
     let shown = Transform {
         translation: a.translation + (b.translation - a.translation) * s,
         // Turns about +Y a few frames apart: the normalised lerp.
@@ -1134,15 +1134,18 @@ fn show_between(w: &mut Walker, p: &mut WalkerPose, transform: &mut Mut<Transfor
 /// now is kept to start the first segment; within it, the agent's state is at the end of the
 /// segment shown, whose pelvis is the one thing of the pose before the frame that the frame
 /// reads (a change of scale keeps its ground point): every joint is written anew.
-fn before_compute(w: &mut Walker, p: &mut WalkerPose, pelvis: usize) {
+fn before_compute(w: &mut Walker, p: &mut WalkerPose, transform: &Transform, pelvis: usize) {
     let r = &mut w.rate;
     if r.step == RateStep::Enter {
-        r.next.clone_from(&p.world);
-    } else if r.filled {
-        if p.world.positions.len() == r.next.positions.len() && pelvis < r.next.positions.len() {
-            p.world.positions[pelvis] = r.next.positions[pelvis];
+        let seg = r.segment.get_or_insert_with(Default::default);
+        seg.next.clone_from(&p.world);
+        seg.entered_from = *transform;
+    } else if let Some(seg) = r.segment.as_deref().filter(|_| r.filled) {
+        let next = &seg.next;
+        if p.world.positions.len() == next.positions.len() && pelvis < next.positions.len() {
+            p.world.positions[pelvis] = next.positions[pelvis];
         } else {
-            p.world.clone_from(&r.next);
+            p.world.clone_from(next);
         }
     }
 }
@@ -1165,13 +1168,16 @@ fn after_compute(w: &mut Walker, p: &mut WalkerPose, transform: &mut Mut<Transfo
         }
         RateStep::Enter | RateStep::Continue => {}
     }
-    // The new pose to the segment's end, the pose kept (its start) to the agent's pose.
-    std::mem::swap(&mut r.next, &mut p.world);
-    let start = match r.step {
-        RateStep::Enter => r.entered_from,
-        _ => r.next_transform,
+    let Some(seg) = r.segment.as_deref_mut() else {
+        return;
     };
-    r.next_transform = computed;
+    // The new pose to the segment's end, the pose kept (its start) to the agent's pose.
+    std::mem::swap(&mut seg.next, &mut p.world);
+    let start = match r.step {
+        RateStep::Enter => seg.entered_from,
+        _ => seg.next_transform,
+    };
+    seg.next_transform = computed;
     r.filled = true;
     let shown = Transform {
         scale: computed.scale,
@@ -1201,10 +1207,7 @@ fn animate_group(
     for a in group.iter_mut() {
         let (w, p) = (&mut *a.w, &mut *a.p);
         if w.rate.in_use() {
-            if w.rate.step == RateStep::Enter {
-                w.rate.entered_from = *a.transform;
-            }
-            before_compute(w, p, pelvis);
+            before_compute(w, p, &a.transform, pelvis);
         }
         if w.prepared_for != Some(w.current) || !w.prepared.is_for(deformer) {
             deformer.prepare(&w.current, &mut w.prepared);

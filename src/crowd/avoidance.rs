@@ -198,7 +198,7 @@ pub const BODY_RADIUS_M: f32 = 0.17;
 const WALKING_SPEED: f32 = 0.3;
 
 /// One agent as the model sees it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pedestrian {
     /// Ground position (m).
     pub position: Vec2,
@@ -295,7 +295,9 @@ impl Avoidance {
         if !p.is_finite() {
             return (0, 0);
         }
-        let c = ((p - self.origin) / self.cell).floor();
+        // No `floor`: for the clamped value truncation is the same (and `floorf` is a call in
+        // the SSE2 build, 4 % of the steering's time).
+        let c = (p - self.origin) / self.cell;
         (
             (c.x.max(0.0) as usize).min(self.dims.0 - 1),
             (c.y.max(0.0) as usize).min(self.dims.1 - 1),
@@ -346,12 +348,19 @@ impl Avoidance {
         // first four found).
         let mut touching = [Vec2::ZERO; 4];
         let mut touches = 0;
+        // The neighbours within the cutoff, in the index's order, for the gap searches below
+        // (each of up to six walked the grid's cells again).
+        let mut near = NearBuffer::new();
         self.for_each_near(me.position, |j| {
             if j == i {
                 return;
             }
             let d = agents[j].position - me.position;
             let dist2 = d.length_squared();
+            // (A position that is not a number is kept too, as the gap search kept it.)
+            if dist2 <= cutoff2 || dist2.is_nan() {
+                near.push(agents[j]);
+            }
             if !(1e-12..=cutoff2).contains(&dist2) {
                 return;
             }
@@ -435,7 +444,12 @@ impl Avoidance {
         // The gap along the way it faces, searched once and only if a turn needs it.
         let facing_gap = std::cell::OnceCell::new();
         let speed_along = |d: Vec2| {
-            let mut v = (self.spacing(model, agents, walls, i, d) / model.time_gap).min(v0);
+            let people = match near.agents() {
+                Some(near) => Avoidance::spacing_among(model, &me, near, d),
+                None => self.neighbour_spacing(model, agents, i, d),
+            };
+            let spacing = people.min(Avoidance::wall_spacing(model, &me, walls, d));
+            let mut v = (spacing / model.time_gap).min(v0);
             let turn = facing.dot(d);
             if turn < 0.999 {
                 // A walk goes on the way it faces until it has turned (it turns only on one
@@ -445,7 +459,10 @@ impl Avoidance {
                 // it turns away: kept from it, crowds jam).
                 let (people, wall) = *facing_gap.get_or_init(|| {
                     (
-                        self.neighbour_spacing(model, agents, i, facing),
+                        match near.agents() {
+                            Some(near) => Avoidance::spacing_among(model, &me, near, facing),
+                            None => self.neighbour_spacing(model, agents, i, facing),
+                        },
                         Avoidance::wall_spacing(model, &me, walls, facing),
                     )
                 });
@@ -643,22 +660,10 @@ impl Avoidance {
         }
     }
 
-    /// The gap ahead of agent `i` along the unit `direction` (m): to the nearest neighbour in
-    /// the corridor of its width, or to a wall that crosses the walking line, less the closing
-    /// speed times the anticipation time.
-    fn spacing(
-        &self,
-        model: &SpeedModel,
-        agents: &[Pedestrian],
-        walls: &Walls,
-        i: usize,
-        direction: Vec2,
-    ) -> f32 {
-        self.neighbour_spacing(model, agents, i, direction)
-            .min(Avoidance::wall_spacing(model, &agents[i], walls, direction))
-    }
-
-    /// [`Avoidance::spacing`] to neighbours only.
+    /// The gap ahead of agent `i` along the unit `direction` (m) to its neighbours: to the
+    /// nearest in the corridor of its width, less the closing speed times the anticipation time
+    /// (or the gap it keeps for one crossing its way). The wish takes the smaller of this and
+    /// [`Avoidance::wall_spacing`].
     fn neighbour_spacing(
         &self,
         model: &SpeedModel,
@@ -668,41 +673,71 @@ impl Avoidance {
     ) -> f32 {
         let me = agents[i];
         let cutoff2 = model.cutoff * model.cutoff;
-        let left = direction.perp();
         let mut spacing = f32::INFINITY;
+        let gap = Avoidance::gap_to(model, &me, direction);
+        self.for_each_near(me.position, |j| {
+            if j == i {
+                return;
+            }
+            let o = &agents[j];
+            if (o.position - me.position).length_squared() > cutoff2 {
+                return;
+            }
+            if let Some(g) = gap(o) {
+                spacing = spacing.min(g);
+            }
+        });
+        spacing
+    }
+
+    /// [`Avoidance::neighbour_spacing`] among `near` (the neighbours within the cutoff, as the
+    /// index gives them): the same gaps, taken in the same order.
+    fn spacing_among(
+        model: &SpeedModel,
+        me: &Pedestrian,
+        near: &[Pedestrian],
+        direction: Vec2,
+    ) -> f32 {
+        let gap = Avoidance::gap_to(model, me, direction);
+        near.iter().filter_map(gap).fold(f32::INFINITY, f32::min)
+    }
+
+    /// The gap ahead of `me` along the unit `direction` to one neighbour within the cutoff
+    /// (m), or `None` where it does not block.
+    fn gap_to<'a>(
+        model: &'a SpeedModel,
+        me: &'a Pedestrian,
+        direction: Vec2,
+    ) -> impl Fn(&Pedestrian) -> Option<f32> + 'a {
+        let left = direction.perp();
         // The agent's speed along `direction` where it may yield to walkers crossing its way
         // (walking, and the rule on), found once for all its neighbours.
         let crossing_speed = (model.crossing_horizon_s > 0.0 && me.velocity.is_finite())
             .then(|| me.velocity.dot(direction))
             .filter(|&u| u >= WALKING_SPEED);
-        self.for_each_near(me.position, |j| {
-            if j == i {
-                return;
+        move |o: &Pedestrian| {
+            let d = o.position - me.position;
+            if d.dot(direction) < 0.0 {
+                return None;
             }
-            let d = agents[j].position - me.position;
-            if d.dot(direction) < 0.0 || d.length_squared() > cutoff2 {
-                return;
-            }
-            let l = me.radius + agents[j].radius;
-            if let Some(gap) = crossing_speed
-                .and_then(|u| crossing_gap(model.crossing_horizon_s, &me, u, &agents[j], direction))
-            {
-                spacing = spacing.min(gap);
-            }
+            let l = me.radius + o.radius;
+            let crossing = crossing_speed
+                .and_then(|u| crossing_gap(model.crossing_horizon_s, me, u, o, direction));
             if d.dot(left).abs() > l {
-                return;
+                return crossing;
             }
             // Overlapping, one beside barely ahead does not block: see `overlap_ahead`.
             if d.length_squared() < l * l && d.dot(direction) < model.overlap_ahead * d.length() {
-                return;
+                return crossing;
             }
-            let closing = (me.velocity - agents[j].velocity).dot(direction).max(0.0);
-            spacing = spacing.min(d.length() - l - closing * model.anticipation_s);
-        });
-        spacing
+            let closing = (me.velocity - o.velocity).dot(direction).max(0.0);
+            let ahead = d.length() - l - closing * model.anticipation_s;
+            Some(crossing.map_or(ahead, |c| c.min(ahead)))
+        }
     }
 
-    /// [`Avoidance::spacing`] to walls only (needs no index).
+    /// The gap ahead to walls: how far the body walks along the line before it touches one,
+    /// less the closing speed times the anticipation time (needs no index).
     fn wall_spacing(model: &SpeedModel, me: &Pedestrian, walls: &Walls, direction: Vec2) -> f32 {
         // How far the body (a disc) walks along the line before it touches a wall.
         let closing = me.velocity.dot(direction).max(0.0);
@@ -720,6 +755,40 @@ impl Avoidance {
         self.index(agents, model.cutoff);
         out.clear();
         out.extend((0..agents.len()).map(|i| self.wish(model, agents, walls, i)));
+    }
+}
+
+/// Up to [`NearBuffer::CAP`] neighbours gathered once per wish (beyond that, the gap searches
+/// walk the index as before).
+struct NearBuffer {
+    agents: [Pedestrian; NearBuffer::CAP],
+    len: usize,
+    overflow: bool,
+}
+
+impl NearBuffer {
+    const CAP: usize = 48;
+
+    fn new() -> NearBuffer {
+        NearBuffer {
+            agents: [Pedestrian::default(); NearBuffer::CAP],
+            len: 0,
+            overflow: false,
+        }
+    }
+
+    fn push(&mut self, p: Pedestrian) {
+        if self.len < NearBuffer::CAP {
+            self.agents[self.len] = p;
+            self.len += 1;
+        } else {
+            self.overflow = true;
+        }
+    }
+
+    /// The neighbours gathered, unless there were more than fit.
+    fn agents(&self) -> Option<&[Pedestrian]> {
+        (!self.overflow).then(|| &self.agents[..self.len])
     }
 }
 

@@ -238,7 +238,8 @@ impl Walls {
     }
 
     fn cell_of(origin: Vec2, cell: f32, dims: (usize, usize), p: Vec2) -> (usize, usize) {
-        let c = ((p - origin) / cell).floor();
+        // Truncating the clamped value is flooring it (without a call to `floorf`).
+        let c = (p - origin) / cell;
         (
             (c.x.max(0.0) as usize).min(dims.0 - 1),
             (c.y.max(0.0) as usize).min(dims.1 - 1),
@@ -261,7 +262,9 @@ impl Walls {
         if self.segments.is_empty() || !p.is_finite() {
             return &[];
         }
-        let c = ((p - self.origin) / self.cell).floor();
+        // Unfloored: `c < 0` and `c ≥ dims` (an integer) as for its floor, and truncating a
+        // value inside is flooring it.
+        let c = (p - self.origin) / self.cell;
         if c.x < 0.0 || c.y < 0.0 || c.x >= self.dims.0 as f32 || c.y >= self.dims.1 as f32 {
             return &[];
         }

@@ -454,3 +454,34 @@ fn slow_frames_lower_the_rate_so_that_no_step_is_longer_than_at_every_frame() {
     );
     assert!(half <= full + 1e-3, "bones {half} m off their length");
 }
+
+#[test]
+fn the_distance_rule_picks_rates_by_band_with_a_margin() {
+    use agewalk::ecs::RateDistances;
+    let demo = RateDistances::DEMO;
+    let at = |d: f32, now: u8| demo.rate_at(d, AnimateEvery(now)).0;
+    // Well inside a band: its rate, whatever the agent had.
+    for now in [1, 2, 4] {
+        assert_eq!(at(5.0, now), 1);
+        assert_eq!(at(30.0, now), 2);
+        assert_eq!(at(100.0, now), 4);
+    }
+    // Within 10 % of an edge (20 m, 40 m): the rate stays as it is, either way.
+    for d in [18.5, 20.0, 21.5] {
+        assert_eq!(at(d, 1), 1, "{d}");
+        assert_eq!(at(d, 2), 2, "{d}");
+    }
+    for d in [36.5, 40.0, 43.5] {
+        assert_eq!(at(d, 2), 2, "{d}");
+        assert_eq!(at(d, 4), 4, "{d}");
+    }
+    // Past the margin it moves.
+    assert_eq!(at(22.5, 1), 2);
+    assert_eq!(at(17.5, 2), 1);
+    assert_eq!(at(44.5, 2), 4);
+    assert_eq!(at(35.5, 4), 2);
+    // Off: every frame everywhere; a distance that is not a number keeps the rate.
+    assert!(!RateDistances::OFF.is_on() && demo.is_on());
+    assert_eq!(RateDistances::OFF.rate_at(1e6, AnimateEvery(4)).0, 1);
+    assert_eq!(at(f32::NAN, 2), 2);
+}

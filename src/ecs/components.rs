@@ -293,7 +293,7 @@ pub const MAX_ANIMATE_EVERY: u8 = 8;
 /// `n` frames, comes down at the interval's mean speed rather than easing in (at 4, the plant
 /// check reads a few millimetres in the landing frame; at 2, under half a millimetre). For
 /// agents far from the camera, where nobody sees the lower rate; the crowd demo's renderer
-/// sets it by the distance to the camera (`render::RateDistances`, with the `demo` feature).
+/// sets it by the distance to the camera ([`RateDistances`]).
 ///
 /// Agents' computed frames are spread by entity, so a crowd at `n = 4` computes about a
 /// quarter of its walks each frame. A new `n` takes effect at the end of the interval shown
@@ -316,6 +316,68 @@ impl AnimateEvery {
     /// 1..=[`MAX_ANIMATE_EVERY`].
     pub fn effective(self) -> u8 {
         self.0.clamp(1, MAX_ANIMATE_EVERY)
+    }
+}
+
+/// Distances (m) from the camera beyond which an agent's walk is computed every 2nd and every
+/// 4th frame only ([`AnimateEvery`], the update-rate level of detail), with a 10 % margin
+/// against flicker. Off by default ([`RateDistances::OFF`]); the crowd demo uses
+/// [`RateDistances::DEMO`]. The demo's renderer (`render::BodyPlugin`, with the `demo` feature)
+/// applies it to the drawn agents each frame: while on, the rule owns their [`AnimateEvery`];
+/// turned off, it sets them back to every frame once.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct RateDistances {
+    /// Every frame → every 2nd frame.
+    pub every_2: f32,
+    /// Every 2nd → every 4th frame.
+    pub every_4: f32,
+}
+
+impl RateDistances {
+    /// Every agent computed every frame.
+    pub const OFF: RateDistances = RateDistances {
+        every_2: f32::INFINITY,
+        every_4: f32::INFINITY,
+    };
+
+    /// The demo's: every 2nd frame beyond 20 m (a body is about 25 pixels tall there in a
+    /// 720-pixel view, and the frames between differ from a computed walk by under a
+    /// millimetre), every 4th beyond 40 m (the low mesh's distance, where a pixel is about
+    /// 5 cm and a landing's blur, a few millimetres, is far below one).
+    pub const DEMO: RateDistances = RateDistances {
+        every_2: 20.0,
+        every_4: 40.0,
+    };
+
+    /// Whether any agent is computed less often than every frame.
+    pub fn is_on(&self) -> bool {
+        self.every_2.is_finite() || self.every_4.is_finite()
+    }
+
+    /// The rate for an agent `d` metres from the camera whose rate is `now`: the rate of its
+    /// distance band, where it is past a band's edge by 10 % of the edge either way; `now`
+    /// within 10 % of an edge (against flicker). A distance that is not a number keeps `now`.
+    pub fn rate_at(&self, d: f32, now: AnimateEvery) -> AnimateEvery {
+        let band = |margin: f32| {
+            if d > self.every_4 * margin {
+                4
+            } else if d > self.every_2 * margin {
+                2
+            } else {
+                1
+            }
+        };
+        match (band(1.1), band(0.9)) {
+            _ if d.is_nan() => now,
+            (a, b) if a == b => AnimateEvery(a),
+            _ => now,
+        }
+    }
+}
+
+impl Default for RateDistances {
+    fn default() -> RateDistances {
+        RateDistances::OFF
     }
 }
 

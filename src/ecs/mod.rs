@@ -36,10 +36,10 @@ pub mod systems;
 
 pub use asset::{BaseClip, BaseClipError, BaseClipLoader};
 pub use components::{
-    AgeSpec, AgeWalk, AnimateEvery, GaitState, MAX_ANIMATE_EVERY, SPEED_FACTOR_RANGE,
-    START_SPEED_MPS, STOP_SPEED_MPS, Stature, TEMPO_SCALE_RANGE, TURN_ON_SPOT_ABOVE_RAD,
-    TURN_ON_SPOT_AFTER_S, TURN_ON_SPOT_CADENCE, TURN_ON_SPOT_WITHIN_RAD, WALK_OFF_ABOVE_RAD,
-    WALK_OFF_WITHIN_RAD, WalkClip, WalkMode, WalkSteering, Walker, WalkerPose,
+    AgeSpec, AgeWalk, AnimateEvery, GaitState, MAX_ANIMATE_EVERY, RateDistances,
+    SPEED_FACTOR_RANGE, START_SPEED_MPS, STOP_SPEED_MPS, Stature, TEMPO_SCALE_RANGE,
+    TURN_ON_SPOT_ABOVE_RAD, TURN_ON_SPOT_AFTER_S, TURN_ON_SPOT_CADENCE, TURN_ON_SPOT_WITHIN_RAD,
+    WALK_OFF_ABOVE_RAD, WALK_OFF_WITHIN_RAD, WalkClip, WalkMode, WalkSteering, Walker, WalkerPose,
 };
 pub use plugin::{
     AgeWalkClip, AgeWalkPlugin, AgeWalkSettings, AgeWalkSystems, AgeWalkTiming, ClipLoadStatus,

@@ -23,7 +23,9 @@ use crate::body::look::{Look, outfit_of};
 use crate::body::skinning::{self, BindPose, HEADER, Root};
 use crate::body::{self, Lod, Outfit};
 use crate::crowd::CrowdAgent;
-use crate::ecs::{AgeWalk, AgeWalkSystems, AnimateEvery, BaseClip, Walker, WalkerPose};
+use crate::ecs::{
+    AgeWalk, AgeWalkSystems, AnimateEvery, BaseClip, RateDistances, Walker, WalkerPose,
+};
 
 /// Distances (m) beyond which an agent is drawn at the medium and at the low level of detail.
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
@@ -40,58 +42,6 @@ impl Default for LodDistances {
             medium: 14.0,
             low: 40.0,
         }
-    }
-}
-
-/// Distances (m) from the camera beyond which a drawn agent's walk is computed every 2nd and
-/// every 4th frame only, shown interpolated between ([`AnimateEvery`], the update-rate level of
-/// detail), with a 10 % margin against flicker. Off by default ([`RateDistances::OFF`]); the
-/// crowd demo uses [`RateDistances::DEMO`]. While on, the rule owns the drawn agents'
-/// [`AnimateEvery`]; turned off, it sets them back to every frame once.
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
-pub struct RateDistances {
-    /// Every frame → every 2nd frame.
-    pub every_2: f32,
-    /// Every 2nd → every 4th frame.
-    pub every_4: f32,
-}
-
-impl RateDistances {
-    /// Every agent computed every frame.
-    pub const OFF: RateDistances = RateDistances {
-        every_2: f32::INFINITY,
-        every_4: f32::INFINITY,
-    };
-
-    /// The demo's: every 2nd frame beyond 20 m (a body is about 25 pixels tall there in a
-    /// 720-pixel view, and the frames between differ from a computed walk by under a
-    /// millimetre), every 4th beyond 40 m (the low mesh's distance, where a pixel is about
-    /// 5 cm and a landing's blur, a few millimetres, is far below one).
-    pub const DEMO: RateDistances = RateDistances {
-        every_2: 20.0,
-        every_4: 40.0,
-    };
-
-    /// Whether any agent is computed less often than every frame.
-    pub fn is_on(&self) -> bool {
-        self.every_2.is_finite() || self.every_4.is_finite()
-    }
-
-    /// The rate for an agent `d` metres from the camera (`margin` scales the distances).
-    fn every(&self, d: f32, margin: f32) -> u8 {
-        if d > self.every_4 * margin {
-            4
-        } else if d > self.every_2 * margin {
-            2
-        } else {
-            1
-        }
-    }
-}
-
-impl Default for RateDistances {
-    fn default() -> RateDistances {
-        RateDistances::OFF
     }
 }
 
@@ -187,8 +137,9 @@ pub struct Body {
     by_age: [Vec4; 5],
 }
 
-/// Draws every agent as a smooth skinned body (see the [module docs](self)); keeps the debug
-/// drawing (skeleton lines, stance markers) and the "colour by age" view.
+/// Draws every agent as a smooth skinned body (one entity per agent, skinned on the GPU from
+/// one bone buffer); keeps the debug drawing (skeleton lines, stance markers) and the "colour
+/// by age" view.
 #[derive(Clone, Debug, Default)]
 pub struct BodyPlugin;
 
@@ -511,12 +462,8 @@ fn choose_rate(
         return;
     };
     agents.par_iter_mut().for_each(|(t, mut every)| {
-        let d = t.translation.distance(eye);
-        let rate = match (distances.every(d, 1.1), distances.every(d, 0.9)) {
-            (a, b) if a == b => a,
-            _ => every.0,
-        };
-        every.set_if_neq(AnimateEvery(rate));
+        let rate = distances.rate_at(t.translation.distance(eye), *every);
+        every.set_if_neq(rate);
     });
 }
 

@@ -16,9 +16,9 @@ mod material;
 
 use bevy::prelude::*;
 
-pub use bodies::{
-    AgentBones, Body, BodyAssets, BodyPlugin, BodySystems, ClipBody, LodDistances, RateDistances,
-};
+/// The update-rate level of detail's distances, kept with the headless components.
+pub use crate::ecs::RateDistances;
+pub use bodies::{AgentBones, Body, BodyAssets, BodyPlugin, BodySystems, ClipBody, LodDistances};
 pub use boxes::{BoxMannequinPlugin, Mannequin, MannequinAssets, MannequinBone};
 pub use material::{
     ATTRIBUTE_BODY_JOINTS, ATTRIBUTE_BODY_REGION, ATTRIBUTE_BODY_WEIGHTS, BodyExtension,

@@ -485,3 +485,122 @@ fn the_distance_rule_picks_rates_by_band_with_a_margin() {
     assert_eq!(RateDistances::OFF.rate_at(1e6, AnimateEvery(4)).0, 1);
     assert_eq!(at(f32::NAN, 2), 2);
 }
+
+#[test]
+fn a_new_clip_or_stature_at_a_lower_rate_keeps_the_body_whole() {
+    use agewalk::ecs::{BaseClip, Stature, WalkClip};
+    let (mut app, agents) = crowd(12, None);
+    set_every(&mut app, &agents, |i| 2 + (i % 3) as u8);
+    let other = app
+        .world_mut()
+        .resource_mut::<Assets<BaseClip>>()
+        .add(common::shipped_07().clone());
+    let report = run_watching_feet(&mut app, 360, |app, f| {
+        // The frame after each change computes every agent changed: a new size or a new
+        // skeleton is taken at once, as at every frame, not spread over a segment (which
+        // glided planted feet 22 mm at the new size).
+        // (Odd agents grow; even ones, of the clip's size, change clips: a clip of another
+        // height would rescale them too.)
+        let changed = match f {
+            90 => 1,
+            180 | 270 => 0,
+            _ => 2,
+        };
+        for (k, &e) in agents.iter().enumerate() {
+            if k % 2 == changed {
+                let w = app.world().get::<Walker>(e).unwrap();
+                assert!(w.computed_this_frame(), "frame {f}: agent {k} not computed");
+            }
+        }
+        match f + 1 {
+            // Odd ones taller, then another walk for the even ones, then back to the shared one.
+            90 => {
+                for &e in agents.iter().skip(1).step_by(2) {
+                    app.world_mut().entity_mut(e).insert(Stature(1.85));
+                }
+            }
+            180 => {
+                for &e in agents.iter().step_by(2) {
+                    app.world_mut()
+                        .entity_mut(e)
+                        .insert(WalkClip(other.clone()));
+                }
+            }
+            270 => {
+                for &e in agents.iter().step_by(2) {
+                    app.world_mut().entity_mut(e).remove::<WalkClip>();
+                }
+            }
+            _ => {}
+        }
+        for &e in &agents {
+            let pose = &app.world().get::<WalkerPose>(e).unwrap().world;
+            assert!(pose.is_finite(), "frame {f}: joints not finite");
+            // The pose belongs to the agent's clip (its joint count) at every frame.
+            let w = app.world().get::<Walker>(e).unwrap();
+            let clips = app.world().resource::<Assets<BaseClip>>();
+            let clip = clips.get(w.clip_id().unwrap()).unwrap();
+            assert_eq!(
+                pose.positions.len(),
+                clip.cycle().skeleton().len(),
+                "frame {f}"
+            );
+            // Whole: the pelvis within a body's height of the agent's ground point.
+            let t = app.world().get::<Transform>(e).unwrap().translation;
+            let pelvis = pose.positions[clip.cycle().joints().pelvis];
+            assert!(
+                (pelvis - t).length() < 1.5,
+                "frame {f}: pelvis {pelvis} against the ground point {t}"
+            );
+        }
+    });
+    println!("stature and clips changing at lower rates: {report:?}");
+    assert!(report.worst_slide_m <= LANDING_BLUR_BOUND_M, "{report:?}");
+}
+
+#[test]
+fn frames_of_a_few_nanoseconds_do_not_throw_the_walk() {
+    // Frames too short to walk (4 ns, 1 µs) now and then, at every frame and at lower rates:
+    // the body stays over its ground point and the feet planted (a step of 4 ns threw a pelvis
+    // 280 m off its ground point: the lock measures velocities over a step).
+    use bevy::time::TimeUpdateStrategy;
+    use std::time::Duration;
+    for every in [1u8, 3] {
+        let (mut app, agents) = crowd(12, None);
+        set_every(&mut app, &agents, |_| every);
+        let mut feet = agewalk::ecs::feet::CrowdPlantCheck::default();
+        let mut worst = 0.0f32;
+        for f in 0..400 {
+            let dt = match f % 37 {
+                5 => 4e-9,
+                6 => 1e-6,
+                _ => 1.0 / 60.0,
+            };
+            app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(
+                dt,
+            )));
+            app.update();
+            feet.observe(app.world_mut());
+            for &e in &agents {
+                let pose = &app.world().get::<WalkerPose>(e).unwrap().world;
+                let t = app.world().get::<Transform>(e).unwrap().translation;
+                let pelvis = pose.positions[shipped().cycle().joints().pelvis];
+                worst = worst.max((pelvis - t).length());
+            }
+        }
+        let report = feet.finish();
+        println!(
+            "every {every} with frames of 4 ns and 1 µs: pelvis within {worst} m of the ground point; {report:?}"
+        );
+        assert!(
+            worst < 1.05,
+            "every {every}: pelvis {worst} m from its ground point"
+        );
+        let bound = if every <= 2 {
+            SLIDE_BOUND_M
+        } else {
+            LANDING_BLUR_BOUND_M
+        };
+        assert!(report.worst_slide_m <= bound, "every {every}: {report:?}");
+    }
+}

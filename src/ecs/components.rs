@@ -21,6 +21,7 @@
 use bevy::prelude::*;
 
 use super::asset::BaseClip;
+use super::systems::MIN_STEP_S;
 use crate::age::{AgeParams, PreparedDeform, Sex};
 use crate::locomotion::FootLock;
 use crate::motion::contact::Support;
@@ -416,6 +417,8 @@ pub(crate) struct RateState {
     pub(crate) segment: Option<Box<RateSegment>>,
     /// The segment holds an end to show.
     pub(crate) filled: bool,
+    /// The clip the agent walked at its last frame at a lower rate.
+    pub(crate) clip: Option<ClipKey>,
 }
 
 /// The segment an agent at a lower update rate is shown along.
@@ -461,9 +464,13 @@ impl RateState {
         // the frame before a tick (the first segment starts from it).
         if every <= 1 || restart || (!self.filled && span == 1) {
             self.step = RateStep::AsIs;
+            // Shown as it is, the walk is on time from now: a lead it had (a restart within a
+            // segment) is kept as a few frames' head start rather than caught up by standing
+            // still for them.
             let walk = (-self.ahead_s).clamp(0.0, max_step);
-            self.ahead_s = (self.ahead_s + walk).max(0.0);
-            return Some(walk);
+            self.ahead_s = 0.0;
+            // (A lag under the shortest step is dropped: see `MIN_STEP_S`.)
+            return Some(if walk < MIN_STEP_S { 0.0 } else { walk });
         }
         // Entering the lower rate, the segment starts at the pose shown in the last frame and
         // this frame is its first; the computed pose is that of the segment's last frame,
@@ -479,6 +486,8 @@ impl RateState {
         // Never a longer step than at every frame (`every` is at most what fits); time not
         // walked for the cap is lost, as in a hitch.
         let walk = (ahead - self.ahead_s).clamp(0.0, max_step);
+        // Under the shortest step nothing is walked, the lag kept (see `MIN_STEP_S`).
+        let walk = if walk < MIN_STEP_S { 0.0 } else { walk };
         self.ahead_s = (self.ahead_s + walk).max(0.0);
         Some(walk)
     }

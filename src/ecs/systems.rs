@@ -241,16 +241,31 @@ const KEEP_TURNING_ABOVE_RAD: f32 = 2.4;
 /// 40 seeds, 6 before; at 150 the jolts' share fell by a sixth only.)
 const TURN_ACCEL_RAD_S2: f32 = 80.0;
 
-/// Advances each agent's clock: the time step (capped, so a hitch slows rather than teleports),
-/// the parameter blend, the turn towards the desired heading and the gait phase.
+/// The shortest time step walked (s): a shorter frame's time is carried to the next. The lock
+/// measures velocities over a step, and over a few nanoseconds the rounding of positions made
+/// them metres a second: a frame of 4 ns every 37 frames threw a pelvis 280 m off its ground
+/// point, one of 1 µs 5 cm.
+pub const MIN_STEP_S: f32 = 5e-4;
+
+/// Advances each agent's clock: the time step (capped, so a hitch slows rather than teleports;
+/// under [`MIN_STEP_S`], carried to the next frame), the parameter blend, the turn towards the
+/// desired heading and the gait phase.
 pub fn advance_phase(
     time: Res<Time>,
     clips: Res<Assets<BaseClip>>,
     settings: Res<AgeWalkSettings>,
     mut frame: Local<u32>,
+    mut carried: Local<f32>,
     mut agents: Query<AdvancedAgent>,
 ) {
-    let frame_dt = time.delta_secs().clamp(0.0, settings.max_step_s);
+    let delta = time.delta_secs().clamp(0.0, settings.max_step_s) + *carried;
+    let frame_dt = if delta < MIN_STEP_S {
+        *carried = delta;
+        0.0
+    } else {
+        *carried = 0.0;
+        delta.min(settings.max_step_s)
+    };
     // The share of the wanted turn taken this frame (`TURN_RESPONSE_S`).
     let frame_turn_share = 1.0 - (-frame_dt / TURN_RESPONSE_S).exp();
     *frame = frame.wrapping_add(1);
@@ -277,7 +292,13 @@ pub fn advance_phase(
             let dt = if every > 1 || w.rate.in_use() {
                 let moved = w.written.is_some_and(|t| t != *transform);
                 let phase_set = w.phase.to_bits() != w.phase_written.to_bits();
-                let restart = moved || phase_set || !w.started;
+                // A new clip (another skeleton, a reload): no segment between two clips' poses.
+                let reclipped = w.rate.clip != w.clip;
+                w.rate.clip = w.clip;
+                // A new size is taken at once, as at every frame (the body grows about its
+                // ground point in one frame; spread over a segment, planted feet glided).
+                let rescaled = w.scale_target != w.scale;
+                let restart = moved || phase_set || reclipped || rescaled || !w.started;
                 let tick = frame.wrapping_add(entity.index_u32());
                 match w
                     .rate

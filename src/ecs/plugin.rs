@@ -91,7 +91,8 @@ pub struct AgeWalkSettings {
     /// change — upright to a full hand-on-knee bend — in less jolts the pelvis).
     pub blend_s: f32,
     /// The longest time step taken in one frame (s); a longer frame (a hitch) slows the walk
-    /// instead of teleporting it. Default 1/15.
+    /// instead of teleporting it. Default 1/15. (Frames shorter than
+    /// [`super::systems::MIN_STEP_S`] are not walked alone: their time is carried to the next.)
     pub max_step_s: f32,
     /// Compute the joints below the hands (fingers, thumbs). Off by default: the crowd's
     /// renderer draws none, and they are about a fifth of a CMU skeleton's joints; skipped

@@ -279,8 +279,9 @@ fn the_recording_reads_back_as_the_agents_world_joints() {
 fn a_crowded_plaza_on_the_speed_model_does_not_jam() {
     // 500 wanderers at 0.4 /m² with random goals crossing every way, a dense centre (about
     // 1.9 /m² within 5 m of it). Walking into those standing in the way, they jam for good:
-    // 53 held in place for the last 10 s of the first minute (seed 1; on the 50 m plaza at
-    // 1,000 agents, 352 standing after 120 s); routing round them, 3.
+    // 57 held in place for the last 10 s of the first minute (seed 1; the same in a test build,
+    // a release build and with 1, 2 or 3 threads; on the 50 m plaza at 1,000 agents, 352
+    // standing after 120 s); routing round them, 2.
     let options = ScenarioOptions {
         agents: Some(500),
         density: Some(0.4),

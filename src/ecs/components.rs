@@ -299,9 +299,39 @@ pub const MAX_ANIMATE_EVERY: u8 = 8;
 /// Agents' computed frames are spread by entity, so a crowd at `n = 4` computes about a
 /// quarter of its walks each frame. A new `n` takes effect at the end of the interval shown
 /// (within the old `n` frames), so the rate changes, to every frame too, without a jump;
-/// writing the agent's [`Transform`] or [`Walker::phase`] computes it in that frame, shown
-/// as computed. The steering sees what is shown, and what it asks takes effect from the
-/// agent's next computed frame: an agent at `n = 4` reacts up to 4 frames later.
+/// writing the agent's [`Transform`], [`Walker::phase`], its clip or its [`Stature`] computes
+/// it in that frame, shown as computed. The steering sees what is shown, and what it asks
+/// takes effect from the agent's next computed frame: an agent at `n = 4` reacts up to 4
+/// frames later. No step is longer than [`super::AgeWalkSettings::max_step_s`]: at a low
+/// frame rate `n` is cut to what fits (every 2nd frame at 30 a second, every frame at 15).
+///
+/// With a renderer of your own, set it by the distance to your camera, for example with the
+/// demo's distances:
+///
+/// ```
+/// # use bevy::prelude::*;
+/// # use agewalk::ecs::{AgeWalkSystems, AnimateEvery, RateDistances};
+/// /// Your camera (or whatever the distances are measured from).
+/// #[derive(Component)]
+/// struct Viewer;
+///
+/// fn far_walks_less_often(
+///     camera: Query<&GlobalTransform, With<Viewer>>,
+///     mut agents: Query<(&Transform, &mut AnimateEvery)>,
+/// ) {
+///     let Ok(eye) = camera.single().map(|c| c.translation()) else { return };
+///     for (t, mut every) in &mut agents {
+///         let rate = RateDistances::DEMO.rate_at(t.translation.distance(eye), *every);
+///         every.set_if_neq(rate);
+///     }
+/// }
+/// # let mut app = App::new();
+/// app.add_systems(PostUpdate, far_walks_less_often.before(AgeWalkSystems::Resolve));
+/// # app.world_mut().spawn((Viewer, GlobalTransform::default()));
+/// # let far = app.world_mut().spawn((Transform::from_xyz(100.0, 0.0, 0.0), AnimateEvery(1))).id();
+/// # app.update();
+/// # assert_eq!(app.world().get::<AnimateEvery>(far), Some(&AnimateEvery(4)));
+/// ```
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Reflect)]
 #[reflect(Component, Default, Debug, PartialEq, Clone)]
 pub struct AnimateEvery(pub u8);

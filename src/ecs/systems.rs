@@ -340,135 +340,133 @@ fn advance_walker(
     turn_share: f32,
     settings: &AgeWalkSettings,
 ) {
-    {
-        let cycle = base.cycle();
-        w.time_step = dt;
-        if w.blend < 1.0 {
-            w.blend = if settings.blend_s > 0.0 {
-                (w.blend + dt / settings.blend_s).min(1.0)
-            } else {
-                1.0
-            };
-            w.current = blend_params(&w.from, &w.target, w.blend);
-        }
-        let wish = follow_wish(w, steer.desired_heading);
-        // Turn on one foot only: in double support the body cannot turn about one planted foot
-        // without dragging the other. (Before the first frame the heading comes from the spawn
-        // transform, in `animate`.)
-        let mut turned = false;
-        if w.started
-            && let Some(desired) = wish
-        {
-            let at = base.generator.deformer.base_phase(&w.prepared, w.phase);
-            // In single support, and not while the swinging foot comes down: the turn swings
-            // it about the planted one (at 2 rad/s, 9 mm a frame at 27 cm), and in a slow
-            // stride it is already within a centimetre of the floor then, so it would be
-            // dragged as it lands.
-            let swing = swinging_foot(cycle, at).map(|side| (side, cycle.swing_progress(side, at)));
-            let may_turn =
-                swing.is_some_and(|(_, progress)| progress.is_none_or(|p| p <= TURN_UNTIL_SWING));
-            // Stopping, standing or starting, the swinging foot is being brought down beside
-            // the other (the stand blend): both are on the ground, so no turn. Stepping on the
-            // spot, it is lifted in turn (the lock holds the swinging foot's clearance at any
-            // stride), once the feet have left their flat stance and the steps have begun.
-            let stepping = w.gait == GaitState::Turning && w.flat_feet <= 0.0 && w.gait_ramp >= 0.5;
-            if may_turn && (w.stand_blend <= 0.0 || stepping) {
-                let mut turn = wrap_angle(desired - w.heading);
-                if w.gait == GaitState::Turning
-                    && turn.abs() > KEEP_TURNING_ABOVE_RAD
-                    && turn * w.turn_sign < 0.0
-                {
-                    turn += std::f32::consts::TAU * w.turn_sign;
-                }
-                if turn != 0.0 {
-                    w.turn_sign = turn.signum();
-                }
-                let max = steer.turn_rate.max(0.0) * dt;
-                let step = (turn * turn_share).clamp(-max, max);
-                // What is left of this foot's turn (the swinging foot at TURN_UNTIL_SWING), at
-                // this cadence.
-                let turn_left_s = swing.and_then(|(side, progress)| {
-                    let [stance] = cycle.stance(side) else {
-                        return None;
-                    };
-                    let (p, cycles_per_s) = (progress?, w.tempo / cycle.duration());
-                    (cycles_per_s > 0.0).then(|| {
-                        (TURN_UNTIL_SWING - p).max(0.0) * (1.0 - stance.length()) / cycles_per_s
-                    })
-                });
-                let step = accelerate_turn(w.heading_rate, step, turn, turn_left_s, dt);
-                w.heading_rate = if dt > 0.0 { step / dt } else { 0.0 };
-                w.heading = wrap_angle(w.heading + step);
-                turned = true;
-            }
-        }
-        if !turned {
-            // Not turning this frame (double support, the swinging foot coming down, no wish):
-            // the next turn starts from rest.
-            w.heading_rate = 0.0;
-        }
-        // The phase accumulates in f64 (an f32 sum drifted 5e-4 cycles an hour in the soak);
-        // a phase set from outside since the last frame restarts it.
-        // A body of another size walks at the clip's Froude number: cadence over √scale.
-        let base_tempo = steer.effective_tempo_scale() * froude_tempo(w.scale);
-        w.free_speed = base.age_model.speed_of(&w.current, cycle.speed()) * base_tempo * w.scale;
-        w.gait_factor = follow_speed(w, steer, dt, cycle);
-        // Stepping on the spot has its own cadence (its stride is none). The closing step of
-        // a stop is a brisk one: its cadence rises, as its stride shrinks, to at least
-        // CLOSING_STEP_CADENCE (at the walk ratio's cadence for the speed where a walk stops,
-        // about a third of the walk's, it took a second and a half).
-        let cadence = match w.gait {
-            GaitState::Turning => w.gait_factor.sqrt().max(TURN_ON_SPOT_CADENCE),
-            GaitState::Stopping if w.swing_landed => {
-                let slow = w.gait_factor.sqrt();
-                let s = w.stand_blend;
-                slow + (slow.max(CLOSING_STEP_CADENCE) - slow) * s * s * (3.0 - 2.0 * s)
-            }
-            _ => w.gait_factor.sqrt(),
-        };
-        // A change of gait state changes that at once (a stop turning into a turn on the
-        // spot: 0.35 -> 0.75, and the body, carried by the stance leg at twice the rate,
-        // jolted 15 mm in the frame): it follows at most at CADENCE_RATE_PER_S.
-        let cadence = if w.started {
-            let max = CADENCE_RATE_PER_S * dt;
-            w.cadence + (cadence - w.cadence).clamp(-max, max)
+    let cycle = base.cycle();
+    w.time_step = dt;
+    if w.blend < 1.0 {
+        w.blend = if settings.blend_s > 0.0 {
+            (w.blend + dt / settings.blend_s).min(1.0)
         } else {
-            cadence
+            1.0
         };
-        w.cadence = cadence;
-        let tempo = w.current.tempo * base_tempo * cadence * w.gait_ramp;
-        w.tempo = tempo;
-        if w.phase.to_bits() != w.phase_written.to_bits() {
-            w.phase_acc = f64::from(w.phase);
-        }
-        let acc = w.phase_acc + f64::from(dt) * f64::from(tempo) / f64::from(cycle.duration());
-        // `rem_euclid(1.0)` bit for bit: a step past 1 comes back by 1 exactly (as `fmod` does).
-        w.phase_acc = if (0.0..1.0).contains(&acc) {
-            acc
-        } else if (1.0..2.0).contains(&acc) {
-            acc - 1.0
-        } else {
-            acc.rem_euclid(1.0)
-        };
-        let phase = w.phase_acc as f32;
-        let phase = if phase < 1.0 { phase } else { 0.0 };
-        // Coming to rest, the cadence stops in double support: a phase that would lift a foot
-        // is held (else a stop at the short double support of steps on the spot froze with a
-        // foot in the air).
-        if w.gait == GaitState::Stopping && w.ramp_falling {
-            let deformer = &base.generator.deformer;
-            let both = |p: f32| both_down(cycle, deformer.base_phase(&w.prepared, p));
-            if both(w.phase) && !both(phase) {
-                w.phase_acc = f64::from(w.phase);
-                w.gait_ramp = 0.0;
-                w.tempo = 0.0;
-                w.phase_written = w.phase;
-                return;
-            }
-        }
-        w.phase = phase;
-        w.phase_written = w.phase;
+        w.current = blend_params(&w.from, &w.target, w.blend);
     }
+    let wish = follow_wish(w, steer.desired_heading);
+    // Turn on one foot only: in double support the body cannot turn about one planted foot
+    // without dragging the other. (Before the first frame the heading comes from the spawn
+    // transform, in `animate`.)
+    let mut turned = false;
+    if w.started
+        && let Some(desired) = wish
+    {
+        let at = base.generator.deformer.base_phase(&w.prepared, w.phase);
+        // In single support, and not while the swinging foot comes down: the turn swings
+        // it about the planted one (at 2 rad/s, 9 mm a frame at 27 cm), and in a slow
+        // stride it is already within a centimetre of the floor then, so it would be
+        // dragged as it lands.
+        let swing = swinging_foot(cycle, at).map(|side| (side, cycle.swing_progress(side, at)));
+        let may_turn =
+            swing.is_some_and(|(_, progress)| progress.is_none_or(|p| p <= TURN_UNTIL_SWING));
+        // Stopping, standing or starting, the swinging foot is being brought down beside
+        // the other (the stand blend): both are on the ground, so no turn. Stepping on the
+        // spot, it is lifted in turn (the lock holds the swinging foot's clearance at any
+        // stride), once the feet have left their flat stance and the steps have begun.
+        let stepping = w.gait == GaitState::Turning && w.flat_feet <= 0.0 && w.gait_ramp >= 0.5;
+        if may_turn && (w.stand_blend <= 0.0 || stepping) {
+            let mut turn = wrap_angle(desired - w.heading);
+            if w.gait == GaitState::Turning
+                && turn.abs() > KEEP_TURNING_ABOVE_RAD
+                && turn * w.turn_sign < 0.0
+            {
+                turn += std::f32::consts::TAU * w.turn_sign;
+            }
+            if turn != 0.0 {
+                w.turn_sign = turn.signum();
+            }
+            let max = steer.turn_rate.max(0.0) * dt;
+            let step = (turn * turn_share).clamp(-max, max);
+            // What is left of this foot's turn (the swinging foot at TURN_UNTIL_SWING), at
+            // this cadence.
+            let turn_left_s = swing.and_then(|(side, progress)| {
+                let [stance] = cycle.stance(side) else {
+                    return None;
+                };
+                let (p, cycles_per_s) = (progress?, w.tempo / cycle.duration());
+                (cycles_per_s > 0.0).then(|| {
+                    (TURN_UNTIL_SWING - p).max(0.0) * (1.0 - stance.length()) / cycles_per_s
+                })
+            });
+            let step = accelerate_turn(w.heading_rate, step, turn, turn_left_s, dt);
+            w.heading_rate = if dt > 0.0 { step / dt } else { 0.0 };
+            w.heading = wrap_angle(w.heading + step);
+            turned = true;
+        }
+    }
+    if !turned {
+        // Not turning this frame (double support, the swinging foot coming down, no wish):
+        // the next turn starts from rest.
+        w.heading_rate = 0.0;
+    }
+    // The phase accumulates in f64 (an f32 sum drifted 5e-4 cycles an hour in the soak);
+    // a phase set from outside since the last frame restarts it.
+    // A body of another size walks at the clip's Froude number: cadence over √scale.
+    let base_tempo = steer.effective_tempo_scale() * froude_tempo(w.scale);
+    w.free_speed = base.age_model.speed_of(&w.current, cycle.speed()) * base_tempo * w.scale;
+    w.gait_factor = follow_speed(w, steer, dt, cycle);
+    // Stepping on the spot has its own cadence (its stride is none). The closing step of
+    // a stop is a brisk one: its cadence rises, as its stride shrinks, to at least
+    // CLOSING_STEP_CADENCE (at the walk ratio's cadence for the speed where a walk stops,
+    // about a third of the walk's, it took a second and a half).
+    let cadence = match w.gait {
+        GaitState::Turning => w.gait_factor.sqrt().max(TURN_ON_SPOT_CADENCE),
+        GaitState::Stopping if w.swing_landed => {
+            let slow = w.gait_factor.sqrt();
+            let s = w.stand_blend;
+            slow + (slow.max(CLOSING_STEP_CADENCE) - slow) * s * s * (3.0 - 2.0 * s)
+        }
+        _ => w.gait_factor.sqrt(),
+    };
+    // A change of gait state changes that at once (a stop turning into a turn on the
+    // spot: 0.35 -> 0.75, and the body, carried by the stance leg at twice the rate,
+    // jolted 15 mm in the frame): it follows at most at CADENCE_RATE_PER_S.
+    let cadence = if w.started {
+        let max = CADENCE_RATE_PER_S * dt;
+        w.cadence + (cadence - w.cadence).clamp(-max, max)
+    } else {
+        cadence
+    };
+    w.cadence = cadence;
+    let tempo = w.current.tempo * base_tempo * cadence * w.gait_ramp;
+    w.tempo = tempo;
+    if w.phase.to_bits() != w.phase_written.to_bits() {
+        w.phase_acc = f64::from(w.phase);
+    }
+    let acc = w.phase_acc + f64::from(dt) * f64::from(tempo) / f64::from(cycle.duration());
+    // `rem_euclid(1.0)` bit for bit: a step past 1 comes back by 1 exactly (as `fmod` does).
+    w.phase_acc = if (0.0..1.0).contains(&acc) {
+        acc
+    } else if (1.0..2.0).contains(&acc) {
+        acc - 1.0
+    } else {
+        acc.rem_euclid(1.0)
+    };
+    let phase = w.phase_acc as f32;
+    let phase = if phase < 1.0 { phase } else { 0.0 };
+    // Coming to rest, the cadence stops in double support: a phase that would lift a foot
+    // is held (else a stop at the short double support of steps on the spot froze with a
+    // foot in the air).
+    if w.gait == GaitState::Stopping && w.ramp_falling {
+        let deformer = &base.generator.deformer;
+        let both = |p: f32| both_down(cycle, deformer.base_phase(&w.prepared, p));
+        if both(w.phase) && !both(phase) {
+            w.phase_acc = f64::from(w.phase);
+            w.gait_ramp = 0.0;
+            w.tempo = 0.0;
+            w.phase_written = w.phase;
+            return;
+        }
+    }
+    w.phase = phase;
+    w.phase_written = w.phase;
 }
 
 /// The wanted speed followed: the speed factor smoothed towards the steering's, and the
@@ -1126,7 +1124,8 @@ pub fn animate(
 /// An agent shown between two computed frames: its walker, pose and transform.
 type Between<'a> = (&'a mut Walker, &'a mut WalkerPose, Mut<'a, Transform>);
 
-/// Agents per task of the frames shown between computed ones (about 300 instructions each).
+/// Agents per task of the frames shown between computed ones (about 3,000 instructions each,
+/// most of it moving the 31 joints).
 const BETWEEN_BATCH: usize = 512;
 
 /// An agent at a lower update rate, in a frame between two computed ones: its joints and

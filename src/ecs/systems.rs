@@ -1035,10 +1035,7 @@ fn write_transform(
         rotation: Quat::from_rotation_y(w.heading),
         scale: transform.scale,
     };
-    if **transform != t {
-        **transform = t;
-    }
-    w.written = Some(t);
+    show_transform(w, transform, t);
 }
 
 /// One pass per agent, in parallel: sample the agent's base cycle at its phase, deform it by
@@ -1144,6 +1141,12 @@ fn show_between(w: &mut Walker, p: &mut WalkerPose, transform: &mut Mut<Transfor
         rotation: a.rotation.lerp(b.rotation, s),
         scale: a.scale,
     };
+    show_transform(w, transform, shown);
+}
+
+/// Writes the transform shown (only where it changes) and remembers it as the plugin's own, so
+/// that it is not taken for a teleport.
+fn show_transform(w: &mut Walker, transform: &mut Mut<Transform>, shown: Transform) {
     if **transform != shown {
         **transform = shown;
     }
@@ -1203,11 +1206,9 @@ fn after_compute(w: &mut Walker, p: &mut WalkerPose, transform: &mut Mut<Transfo
         scale: computed.scale,
         ..start
     };
-    if **transform != shown {
-        **transform = shown;
-    }
-    w.written = Some(shown);
-    if r.step == RateStep::Enter {
+    let entering = r.step == RateStep::Enter;
+    show_transform(w, transform, shown);
+    if entering {
         show_between(w, p, transform);
     }
 }

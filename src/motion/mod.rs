@@ -21,6 +21,7 @@ pub mod pose;
 pub mod roles;
 pub mod skeleton;
 pub mod units;
+pub(crate) mod x4;
 
 pub use clip::Clip;
 pub use pose::{ModelPose, Pose, forward_kinematics, local_pose_from_model, rotation_angle};

@@ -19,7 +19,7 @@ use super::components::{
 use super::plugin::{AgeWalkSettings, ClipLoadStatus, ClipRevisions, SharedClip};
 use crate::age::stature::{SCALE_RANGE, froude_tempo, stature_m};
 use crate::age::{AgeParams, JointSet, LANES, LaneScratch, ModelScratch, PostureType};
-use crate::locomotion::{FootLock, LockInput, smoothstep};
+use crate::locomotion::{FootLock, LegSolves, LockInput, smoothstep};
 use crate::motion::ModelPose;
 use crate::motion::contact::Support;
 use crate::motion::cycle::GaitCycle;
@@ -925,10 +925,12 @@ fn move_feet(
     lock_on: bool,
     base: &BaseClip,
     model: &mut ModelPose,
-) {
+) -> LegSolves {
     let cycle = base.cycle();
     let deformer = &base.generator.deformer;
-    let Some(lock) = w.lock.as_mut() else { return };
+    let Some(lock) = w.lock.as_mut() else {
+        return LegSolves::default();
+    };
     lock.set_heading(Quat::from_rotation_y(w.heading));
     let ground = p.lock_ground.unwrap_or(0.0);
     let params = w.prepared.params();
@@ -954,10 +956,10 @@ fn move_feet(
     let input = hold_heels_at_rest(closing, &mut w.heel_held, input);
     match mode {
         WalkMode::Locked if lock_on => {
-            lock.apply(&input, model);
+            let legs = lock.apply_feet(&input, model);
             p.planted = [lock.held(Side::Left), lock.held(Side::Right)];
             p.pivot = lock.anchor().map(|(s, _)| s);
-            return;
+            return legs;
         }
         WalkMode::InPlace => {
             let still = LockInput {
@@ -970,6 +972,7 @@ fn move_feet(
     }
     p.planted = [None, None];
     p.pivot = None;
+    LegSolves::default()
 }
 
 /// The model pose into the agent's space: turned by the heading (a turn about +Y), moved by
@@ -1296,13 +1299,26 @@ fn animate_group(
             );
         }
     }
-    for (a, model) in group.iter_mut().zip(&mut s.models) {
+    // The feet, then the legs' solves of the group (in lanes), then each agent's output.
+    let mut legs = [LegSolves::default(); LANES];
+    for ((a, model), legs) in group.iter_mut().zip(&mut s.models).zip(&mut legs) {
         let (w, p) = (&mut *a.w, &mut *a.p);
         if w.lock.is_none() {
             place_at_spawn(w, p, cycle, model, &a.transform);
         }
         w.started = true;
-        move_feet(w, p, a.mode, settings.lock, base, model);
+        *legs = move_feet(w, p, a.mode, settings.lock, base, model);
+    }
+    let axis = deformer.flexion_axis();
+    if settings.lanes {
+        LegSolves::solve_x4(&legs, cycle, &mut s.models, axis);
+    } else {
+        for (legs, model) in legs.into_iter().zip(&mut s.models) {
+            legs.solve(cycle, model, axis);
+        }
+    }
+    for (a, model) in group.iter_mut().zip(&mut s.models) {
+        let (w, p) = (&mut *a.w, &mut *a.p);
         let offset = w.lock.as_ref().map_or(Vec3::ZERO, FootLock::offset);
         let space = (w.space_offset, w.scale);
         write_world_joints(w.heading, offset, space, model, &mut p.world);

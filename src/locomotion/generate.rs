@@ -8,7 +8,10 @@ use crate::age::{AgeParams, Deformer, JointSet, ModelScratch, PreparedDeform};
 use crate::motion::clip::Clip;
 use crate::motion::contact::Support;
 use crate::motion::cycle::{BaseHeights, GaitCycle, add_travel, travel_carrier};
-use crate::motion::ik::{leg_reach, reachable_shift, turn_end, turn_to_height, two_bone_ik};
+use crate::motion::ik::{
+    carry_end, leg_reach_from, reachable_shift_within, solve_leg_to_end, solve_legs_to_end_x4,
+    turn_end, turn_to_height,
+};
 use crate::motion::pose::{ModelPose, Pose, local_pose_from_model};
 use crate::motion::roles::Side;
 
@@ -327,6 +330,87 @@ pub struct FootLock {
     fresh: bool,
 }
 
+/// The legs' solves of one lock frame, put off to its end: each hold, turn or lift of a foot
+/// moves the foot's joints at once ([`carry_end`]) and remembers where the ankle was before
+/// the first move, and each leg is solved once, for where its foot ended
+/// ([`LegSolves::solve`]). The lock moved feet up to five times a frame (a turned yaw, a
+/// released pitch, a flattened stance, the hold, the floor), each by a solve of its own
+/// (3.2 solves an agent-frame walking). Only the ankle and the foot's joints are read between
+/// the moves, and those are where the solves would have put them; the leg's reach is taken from
+/// its bones' lengths before the moves.
+#[derive(Clone, Copy, Debug, Default)]
+#[must_use = "the legs are solved by `LegSolves::solve`"]
+pub struct LegSolves {
+    /// Per leg (left, right) whose foot moved: where its ankle was before (model space).
+    from: [Option<Vec3>; 2],
+}
+
+impl LegSolves {
+    /// Moves leg `i`'s foot (`side`'s) so its ankle is at `target` (model space).
+    fn move_ankle(&mut self, base: &GaitCycle, model: &mut ModelPose, side: Side, target: Vec3) {
+        let chain = base.leg_chain(side);
+        let i = usize::from(side == Side::Right);
+        self.from[i].get_or_insert(model.positions[chain.joints[2]]);
+        carry_end(model, chain, target);
+    }
+
+    /// How far `side`'s hip reaches (see [`crate::motion::ik::leg_reach`]).
+    fn reach(&self, base: &GaitCycle, model: &ModelPose, side: Side) -> f32 {
+        let chain = base.leg_chain(side);
+        let i = usize::from(side == Side::Right);
+        let from = self.from[i].unwrap_or(model.positions[chain.joints[2]]);
+        leg_reach_from(model, chain, from)
+    }
+
+    /// Solves at once each leg whose foot moved out of its reach (the solve then brings the
+    /// foot back to where the leg ends), so that [`LegSolves::solve`] moves no foot.
+    fn solve_out_of_reach(&mut self, base: &GaitCycle, model: &mut ModelPose, flexion_axis: Vec3) {
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            let Some(from) = self.from[i] else { continue };
+            let chain = base.leg_chain(side);
+            let [hip, knee, ankle] = chain.joints;
+            let (h, k) = (model.positions[hip], model.positions[knee]);
+            let (la, lb) = ((k - h).length(), (from - k).length());
+            // The solve's own limits (see `two_bone_ik`).
+            let d = (model.positions[ankle] - h).length();
+            if d > (la - lb).abs() + 1e-5 && d < la + lb - 1e-5 {
+                continue;
+            }
+            solve_leg_to_end(model, chain, from, flexion_axis);
+            self.from[i] = None;
+        }
+    }
+
+    /// [`LegSolves::solve`] for four poses of one base cycle at once, the same leg of the
+    /// four in SIMD lanes ([`solve_legs_to_end_x4`]); `solves[k]` is `models[k]`'s.
+    pub fn solve_x4(
+        solves: &[LegSolves; 4],
+        base: &GaitCycle,
+        models: &mut [ModelPose; 4],
+        flexion_axis: Vec3,
+    ) {
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            let from = solves.map(|l| l.from[i]);
+            solve_legs_to_end_x4(models, base.leg_chain(side), from, flexion_axis);
+        }
+    }
+
+    /// Whether no foot moved (nothing to solve).
+    pub fn is_empty(&self) -> bool {
+        self.from == [None; 2]
+    }
+
+    /// Solves each leg whose foot moved, for where its foot is now (`flexion_axis`: the knee's
+    /// bending axis, for a leg straight along its target).
+    pub fn solve(self, base: &GaitCycle, model: &mut ModelPose, flexion_axis: Vec3) {
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            if let Some(from) = self.from[i] {
+                solve_leg_to_end(model, base.leg_chain(side), from, flexion_axis);
+            }
+        }
+    }
+}
+
 impl Default for FootLock {
     fn default() -> FootLock {
         FootLock::new(Vec3::ZERO, Quat::IDENTITY)
@@ -438,7 +522,7 @@ impl FootLock {
     /// on the ground, also while the body turns above it: the leg twists instead), turning the
     /// foot about its heel point and the leg by IK to its new ankle; a lifted foot's
     /// correction fades out. Runs on the deformed pose before anything else is locked.
-    fn hold_foot_yaw(&mut self, input: &LockInput, model: &mut ModelPose) {
+    fn hold_foot_yaw(&mut self, input: &LockInput, model: &mut ModelPose, legs: &mut LegSolves) {
         let base = input.base;
         let heading = self.heading_yaw;
         for (i, side) in Side::BOTH.into_iter().enumerate() {
@@ -471,7 +555,14 @@ impl FootLock {
                 continue;
             }
             let centre = base.support_point(model, side, Support::Heel);
-            turn_foot_about(input, model, side, centre, Quat::from_rotation_y(turn));
+            turn_foot_about(
+                input,
+                model,
+                legs,
+                side,
+                centre,
+                Quat::from_rotation_y(turn),
+            );
         }
     }
 
@@ -544,7 +635,7 @@ impl FootLock {
     /// 5 mm and its ball sliding 0.9 mm in that frame. Turns about the heel point, as the yaw
     /// hold does, so the foot's place does not jump as the turn's centre would. Starts this
     /// frame's record of the pitch applied.
-    fn release_pitch(&mut self, input: &LockInput, model: &mut ModelPose) {
+    fn release_pitch(&mut self, input: &LockInput, model: &mut ModelPose, legs: &mut LegSolves) {
         let axis = input.flexion_axis.normalize_or(Vec3::X);
         for (i, side) in Side::BOTH.into_iter().enumerate() {
             let (last, support) = self.pitch[i];
@@ -566,6 +657,7 @@ impl FootLock {
             turn_foot_about(
                 input,
                 model,
+                legs,
                 side,
                 centre,
                 Quat::from_axis_angle(axis, angle),
@@ -621,7 +713,13 @@ impl FootLock {
     /// pose has it. Else the lowering came all at once in the frame after touch-down (a leg
     /// at rest, pointing its foot down, lands short: 3.9 to 5.6 mm in one frame at the end of
     /// a stop), a jolt in the body's height.
-    fn lowering_to_reach(&self, input: &LockInput, model: &ModelPose, pivot: Side) -> f32 {
+    fn lowering_to_reach(
+        &self,
+        input: &LockInput,
+        model: &ModelPose,
+        legs: &LegSolves,
+        pivot: Side,
+    ) -> f32 {
         let base = input.base;
         let mut lower = 0.0f32;
         for (i, side) in Side::BOTH.into_iter().enumerate() {
@@ -648,7 +746,7 @@ impl FootLock {
             };
             let chain = base.leg_chain(side);
             let [hip, _, ankle] = chain.joints;
-            let reach = leg_reach(model, chain);
+            let reach = legs.reach(base, model, side);
             // Where the ankle must go for the support point to be on its anchor.
             let target = self.to_world(model.positions[ankle]) + (held - support);
             let from = self.to_world(model.positions[hip]) - target;
@@ -678,6 +776,15 @@ impl FootLock {
     /// kinematics of the frame's pose); on return it carries the IK holds.
     /// World = `heading · model + offset`.
     pub fn apply(&mut self, input: &LockInput, model: &mut ModelPose) {
+        self.apply_feet(input, model)
+            .solve(input.base, model, input.flexion_axis);
+    }
+
+    /// [`FootLock::apply`] up to the legs' solves: on return the feet are where the lock
+    /// holds them and the thighs and shanks as `model` had them; [`LegSolves::solve`] (for the
+    /// same `model`) turns the legs to them. The world's feet and the lock's state are final.
+    pub fn apply_feet(&mut self, input: &LockInput, model: &mut ModelPose) -> LegSolves {
+        let mut legs = LegSolves::default();
         let landing;
         let mut input = match self.land_toe_first(input) {
             Some(changed) => {
@@ -702,10 +809,10 @@ impl FootLock {
         let base = input.base;
         let first_frame = self.fresh;
         let roll_raw = self.roll_raw.take();
-        self.hold_foot_yaw(input, model);
-        self.release_pitch(input, model);
+        self.hold_foot_yaw(input, model, &mut legs);
+        self.release_pitch(input, model, &mut legs);
         if input.stand > 0.0 {
-            flatten_planted_feet(input, model);
+            flatten_planted_feet(input, model, &mut legs);
         }
         let before = self.selector.current();
         let (pivot, mut changed) =
@@ -764,8 +871,9 @@ impl FootLock {
                 // A hold the leg cannot reach (a long frame at a takeover) is cut short: the body
                 // follows the planted foot instead of the foot leaving its anchor.
                 let chain = base.leg_chain(pv.side);
-                let reachable =
-                    self.heading * reachable_shift(model, chain, self.heading.inverse() * d);
+                let reach = legs.reach(base, model, pv.side);
+                let reachable = self.heading
+                    * reachable_shift_within(model, chain, reach, self.heading.inverse() * d);
                 if (reachable - d).length_squared() > 1e-12 {
                     d = reachable;
                 }
@@ -821,7 +929,7 @@ impl FootLock {
             }
         }
         if let Some(pv) = pivot {
-            self.offset.y -= self.lowering_to_reach(input, model, pv.side);
+            self.offset.y -= self.lowering_to_reach(input, model, &legs, pv.side);
         }
         self.fresh = false;
         if self.offset.is_nan() {
@@ -905,7 +1013,7 @@ impl FootLock {
             // Under a hundredth of a millimetre is left alone (invisible, and the IK's cost).
             if shift_model.length_squared() > 1e-10 && shift_model.is_finite() {
                 let target = model.positions[sj.ankle] + shift_model;
-                two_bone_ik(model, base.leg_chain(side), target, input.flexion_axis);
+                legs.move_ankle(base, model, side, target);
             }
         }
         // Nothing goes through the floor. A planted foot whose other point (the ball while the
@@ -948,7 +1056,15 @@ impl FootLock {
                 other_floor = flat - self.ball_short[i] * (1.0 - ball_up);
             }
             if let Some(s) = input.support[i] {
-                let theta = pitch_onto_floor(base, model, side, s, other_floor, input.flexion_axis);
+                let theta = pitch_onto_floor(
+                    base,
+                    model,
+                    &mut legs,
+                    side,
+                    s,
+                    other_floor,
+                    input.flexion_axis,
+                );
                 self.pitch[i].0 += theta;
                 // The ball, held up on its floor at full weight while the heel held above its
                 // own flat height rises (late stance): the foot turns about its ball from the
@@ -977,12 +1093,15 @@ impl FootLock {
             let low = foot_low_point(base, model, side);
             if low < floor - 1e-5 {
                 let target = model.positions[sj.ankle] + Vec3::Y * (floor - low);
-                two_bone_ik(model, base.leg_chain(side), target, input.flexion_axis);
+                legs.move_ankle(base, model, side, target);
             }
             if let Some(toe) = sj.toe {
                 lift_toe_tip(base.skeleton(), model, toe, floor, input.flexion_axis);
             }
         }
+        // A foot the leg cannot reach is where its leg ends: solved now, so that every foot
+        // is final on return.
+        legs.solve_out_of_reach(base, model, input.flexion_axis);
         // Kept only where the next frame may need them: legs near rest (twice the landing's
         // threshold, the factor changing between frames) or a landing on the ball under way.
         // Walking, the four support points cost 590 instructions an agent-frame (5 %).
@@ -994,15 +1113,17 @@ impl FootLock {
                 [at(Support::Heel), at(Support::Toe)]
             });
         }
+        legs
     }
 }
 
-/// Pitches a planted foot about its support point (and the leg by IK to the moved ankle) so that
-/// its other point — the ball while the heel holds, the heel while the ball does — is not under
-/// `floor` (model space). Returns the turn (rad about `axis`; 0 if none).
+/// Pitches a planted foot about its support point (the leg solved for the moved ankle by
+/// `legs`) so that its other point — the ball while the heel holds, the heel while the ball
+/// does — is not under `floor` (model space). Returns the turn (rad about `axis`; 0 if none).
 fn pitch_onto_floor(
     base: &GaitCycle,
     model: &mut ModelPose,
+    legs: &mut LegSolves,
     side: Side,
     support: Support,
     floor: f32,
@@ -1026,28 +1147,30 @@ fn pitch_onto_floor(
     let r = Quat::from_axis_angle(axis.normalize_or(Vec3::X), theta);
     let chain = base.leg_chain(side);
     let ankle = model.positions[chain.joints[2]];
-    two_bone_ik(model, chain, centre + r * (ankle - centre), axis);
+    legs.move_ankle(base, model, side, centre + r * (ankle - centre));
     turn_end(model, chain, r);
     theta
 }
 
 /// Turns `side`'s foot by `r` about the point `centre` (model space): the ankle moves by the
-/// turn, the leg follows by IK, and the foot's end turns with it.
-fn turn_foot_about(input: &LockInput, model: &mut ModelPose, side: Side, centre: Vec3, r: Quat) {
+/// turn, the leg follows (by `legs`' solve), and the foot's end turns with it.
+fn turn_foot_about(
+    input: &LockInput,
+    model: &mut ModelPose,
+    legs: &mut LegSolves,
+    side: Side,
+    centre: Vec3,
+    r: Quat,
+) {
     let chain = input.base.leg_chain(side);
     let ankle = model.positions[chain.joints[2]];
-    two_bone_ik(
-        model,
-        chain,
-        centre + r * (ankle - centre),
-        input.flexion_axis,
-    );
+    legs.move_ankle(input.base, model, side, centre + r * (ankle - centre));
     turn_end(model, chain, r);
 }
 
 /// Pitches each planted foot about its support point, by [`LockInput::stand`] of the way, so
 /// that its heel and ball stand level (flat on the floor), the leg following by IK.
-fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose) {
+fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose, legs: &mut LegSolves) {
     let base = input.base;
     let axis = input.flexion_axis.normalize_or(Vec3::X);
     for (i, side) in Side::BOTH.into_iter().enumerate() {
@@ -1078,6 +1201,7 @@ fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose) {
         turn_foot_about(
             input,
             model,
+            legs,
             side,
             centre,
             Quat::from_axis_angle(axis, turn),

@@ -1,10 +1,11 @@
 //! Analytic two-bone inverse kinematics (hip–knee–ankle), used to hold a planted foot that the
 //! root cannot hold (the second foot in double support).
 
-use glam::{DVec3, Quat, Vec3};
+use glam::{BVec4A, DVec3, Quat, Vec3, Vec4};
 
 use super::pose::ModelPose;
 use super::skeleton::Skeleton;
+use super::x4::{LANES, QuatX4, Vec3X4};
 
 /// A hip–knee–ankle chain with the joints each part of the solve moves, found once per skeleton.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,9 +61,51 @@ fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
 /// precision near a straight knee where `sqrt(1 − cos²)` loses it; [`two_bone_ik_reference`]
 /// is the same solve in `f64` by the cosine form, which the tests hold it to (0.01 mm).
 pub fn two_bone_ik(model: &mut ModelPose, chain: &LegChain, target: Vec3, fallback_normal: Vec3) {
-    let [root, mid, end] = chain.joints;
+    let from = model.positions[chain.joints[2]];
+    solve_leg(model, chain, from, target, fallback_normal);
+}
+
+/// Moves the chain's end joint (the foot) to `to` (model space) with every joint under it,
+/// unturned, and leaves the thigh and shank where they are: the leg is solved for the foot's
+/// new place later, once, by [`solve_leg_to_end`], however often the foot moved. Where the
+/// foot can be reached, the two together put every joint where [`two_bone_ik`] to the same
+/// place would (to rounding, and with the knee bending in the plane it had before the first
+/// move).
+pub fn carry_end(model: &mut ModelPose, chain: &LegChain, to: Vec3) {
+    let end = chain.joints[2];
+    let shift = to - model.positions[end];
+    model.positions[end] = to;
+    for &j in &chain.below {
+        model.positions[j] += shift;
+    }
+}
+
+/// Turns the thigh and shank so the leg reaches its end joint where [`carry_end`] left it;
+/// `from` is where the end joint was when the leg last held it (before the first carry). A
+/// place out of reach is approached as far as the bones allow, the foot's joints carried back
+/// to where the leg ends.
+pub fn solve_leg_to_end(
+    model: &mut ModelPose,
+    chain: &LegChain,
+    from: Vec3,
+    fallback_normal: Vec3,
+) {
+    let target = model.positions[chain.joints[2]];
+    solve_leg(model, chain, from, target, fallback_normal);
+}
+
+/// The solve of [`two_bone_ik`] for a leg whose end joint was at `from` (its shank from the
+/// knee to there), the end joint and the joints under it placed where the leg then ends.
+fn solve_leg(
+    model: &mut ModelPose,
+    chain: &LegChain,
+    from: Vec3,
+    target: Vec3,
+    fallback_normal: Vec3,
+) {
+    let [root, mid, _] = chain.joints;
     let (h, k) = (model.positions[root], model.positions[mid]);
-    let (thigh, shank) = (k - h, model.positions[end] - k);
+    let (thigh, shank) = (k - h, from - k);
     let (la, lb) = (thigh.length(), shank.length());
     let to_target = target - h;
     if la < 1e-6 || lb < 1e-6 || !to_target.is_finite() {
@@ -93,7 +136,135 @@ pub fn two_bone_ik(model: &mut ModelPose, chain: &LegChain, target: Vec3, fallba
     let y2 = (la + x) * (lb - la + d) * (la + lb - d) * half_inv_d;
     let k_new = h + dir * x + perp * y2.max(0.0).sqrt();
     let t_new = h + dir * d;
-    turn_leg(model, chain, k_new, t_new, [la.recip(), lb.recip()]);
+    turn_leg(model, chain, from, k_new, t_new, [la.recip(), lb.recip()]);
+}
+
+/// [`solve_leg_to_end`] for the same leg (`chain`) of [`LANES`] poses of one skeleton at once,
+/// a pose per SIMD lane: `from[k]` is where pose `k`'s end joint was before its foot was
+/// carried, `None` for a pose whose leg is not to be solved (left as it is). The arithmetic is
+/// [`solve_leg`]'s, lane-wise: where it branches on a lane's value (a target on the hip, a knee
+/// on the hip–target line, a bone turned nearly half round) the lanes compute both ways and
+/// select per lane, so each pose's joints depend on its own inputs alone, bit for bit, whatever
+/// the other lanes hold. They equal the scalar solve's to rounding (the sums in another order).
+pub fn solve_legs_to_end_x4(
+    models: &mut [ModelPose; LANES],
+    chain: &LegChain,
+    from: [Option<Vec3>; LANES],
+    fallback_normal: Vec3,
+) {
+    if from == [None; LANES] {
+        return;
+    }
+    let [root, mid, end] = chain.joints;
+    let at = |j: usize| Vec3X4::gather(std::array::from_fn(|l| models[l].positions[j]));
+    let (h, k, target) = (at(root), at(mid), at(end));
+    let a = Vec3X4::gather(std::array::from_fn(|l| {
+        from[l].unwrap_or(models[l].positions[end])
+    }));
+    let s = Vec4::splat;
+    let (thigh, shank) = (k.sub(&h), a.sub(&k));
+    let (la, lb) = (thigh.dot(&thigh).sqrt(), shank.dot(&shank).sqrt());
+    let to_target = target.sub(&h);
+    let finite =
+        to_target.x.is_finite_mask() & to_target.y.is_finite_mask() & to_target.z.is_finite_mask();
+    let pending = BVec4A::from_array(from.map(|f| f.is_some()));
+    let solve = pending & !la.cmplt(s(1e-6)) & !lb.cmplt(s(1e-6)) & finite;
+    let len = to_target.dot(&to_target).sqrt();
+    let dir = Vec3X4::select(
+        len.cmpgt(s(1e-12)),
+        &to_target.scale(len.recip()),
+        &Vec3X4::splat(Vec3::NEG_Y),
+    );
+    let d = len.max((la - lb).abs() + s(1e-5)).min(la + lb - s(1e-5));
+    let off = thigh.sub(&dir.scale(thigh.dot(&dir)));
+    let off = off.sub(&dir.scale(off.dot(&dir)));
+    let off2 = off.dot(&off);
+    // The bending plane from the fallback normal where the knee is on the line (rare).
+    let on_line = !off2.cmpgt(s(1e-12));
+    let perp = if on_line.any() {
+        let c = Vec3X4::splat(fallback_normal).cross(&dir);
+        let c2 = c.dot(&c);
+        let unit = Vec3X4::select(
+            c2.cmpgt(s(0.0)) & c2.is_finite_mask(),
+            &c.scale(c2.sqrt().recip()),
+            &Vec3X4::splat(Vec3::Z),
+        );
+        Vec3X4::select(on_line, &unit, &off.scale(off2.sqrt().recip()))
+    } else {
+        off.scale(off2.sqrt().recip())
+    };
+    let half_inv_d = s(0.5) / d;
+    let x = (la * la - lb * lb + d * d) * half_inv_d;
+    let y2 = (la + x) * (lb - la + d) * (la + lb - d) * half_inv_d;
+    let k_new = h.add(&dir.scale(x)).add(&perp.scale(y2.max(s(0.0)).sqrt()));
+    let t_new = h.add(&dir.scale(d));
+    // `turn_leg`, lane-wise.
+    let (inv_la, inv_lb) = (la.recip(), lb.recip());
+    let (r1, arc1) = rotation_arc_x4(&thigh.scale(inv_la), &k_new.sub(&h).scale(inv_la));
+    let shank_turned = r1.rotate(&shank.scale(inv_lb));
+    let (r2, arc2) = rotation_arc_x4(&shank_turned, &t_new.sub(&k_new).scale(inv_lb));
+    let r21 = r2.mul(&r1);
+    let a_new = k_new.add(&r21.rotate(&shank));
+    let turn = |j: usize, r: &QuatX4| {
+        r.mul(&QuatX4::gather(std::array::from_fn(|l| {
+            models[l].rotations[j]
+        })))
+        .scatter()
+    };
+    let (root_rot, mid_rot) = (turn(root, &r1), turn(mid, &r21));
+    let (r1s, r21s) = (r1.scatter(), r21.scatter());
+    let (hs, ks, k_news, a_news) = (h.scatter(), k.scatter(), k_new.scatter(), a_new.scatter());
+    // Nearly half turns: glam's arc for that lane (`rotation_arc`'s own fallback).
+    let exact = arc1 & arc2;
+    for l in 0..LANES {
+        if !solve.test(l) {
+            continue;
+        }
+        let model = &mut models[l];
+        if !exact.test(l) {
+            solve_leg(
+                model,
+                chain,
+                a.scatter()[l],
+                target.scatter()[l],
+                fallback_normal,
+            );
+            continue;
+        }
+        let (h, k, k_new, r1, r21) = (hs[l], ks[l], k_news[l], r1s[l], r21s[l]);
+        model.rotations[root] = root_rot[l];
+        for &j in &chain.upper {
+            model.positions[j] = h + r1 * (model.positions[j] - h);
+            model.rotations[j] = r1 * model.rotations[j];
+        }
+        model.positions[mid] = k_new;
+        model.rotations[mid] = mid_rot[l];
+        for &j in &chain.lower {
+            model.positions[j] = k_new + r21 * (model.positions[j] - k);
+            model.rotations[j] = r21 * model.rotations[j];
+        }
+        let shift = a_news[l] - model.positions[end];
+        model.positions[end] = a_news[l];
+        for &j in &chain.below {
+            model.positions[j] += shift;
+        }
+    }
+}
+
+/// [`rotation_arc`] lane-wise, and per lane whether it holds there (`false`: the vectors
+/// nearly opposite, where the scalar one falls back on glam's).
+#[inline(always)]
+fn rotation_arc_x4(from: &Vec3X4, to: &Vec3X4) -> (QuatX4, BVec4A) {
+    let w = Vec4::ONE + from.dot(to);
+    let c = from.cross(to);
+    let q = QuatX4 {
+        x: c.x,
+        y: c.y,
+        z: c.z,
+        w,
+    };
+    let n = q.dot(&q).sqrt().recip();
+    (q.scale(n), !w.cmplt(Vec4::splat(1e-6)))
 }
 
 /// [`two_bone_ik`] solved in `f64` by the law of cosines: the readable reference the `f32`
@@ -130,18 +301,22 @@ pub fn two_bone_ik_reference(
     let k_new = h + la * (dir * cos_hip + perp * sin_hip);
     let t_new = h + dir * d;
     let inv = [la.recip() as f32, lb.recip() as f32];
-    turn_leg(model, chain, k_new.as_vec3(), t_new.as_vec3(), inv);
+    let from = model.positions[end];
+    turn_leg(model, chain, from, k_new.as_vec3(), t_new.as_vec3(), inv);
 }
 
 /// Turns the thigh so the knee goes to `k_new` and the shank so the ankle goes towards `t_new`,
 /// carrying every joint of the chain: the thigh's and shank's joints rigidly, the foot's moved
-/// with the ankle, unturned. `inv_lengths` are the reciprocal lengths of thigh and shank (the
-/// new bones have them by construction). The turns are accurate in `f32` (1e-7 rad: a fraction
-/// of a micrometre at the foot); model rotations are rebuilt every frame, so the products need
-/// no renormalising.
+/// with the ankle, unturned. `from` is where the ankle was when the shank last reached it (the
+/// shank runs from the knee to there; the foot's joints may have been carried on since, and
+/// go by where the ankle ends minus where it is). `inv_lengths` are the reciprocal lengths of
+/// thigh and shank (the new bones have them by construction). The turns are accurate in `f32`
+/// (1e-7 rad: a fraction of a micrometre at the foot); model rotations are rebuilt every frame,
+/// so the products need no renormalising.
 fn turn_leg(
     model: &mut ModelPose,
     chain: &LegChain,
+    from: Vec3,
     k_new: Vec3,
     t_new: Vec3,
     inv_lengths: [f32; 2],
@@ -150,7 +325,7 @@ fn turn_leg(
     let [inv_la, inv_lb] = inv_lengths;
     let (h, k) = (model.positions[root], model.positions[mid]);
     let r1 = rotation_arc((k - h) * inv_la, (k_new - h) * inv_la);
-    let shank = r1 * ((model.positions[end] - k) * inv_lb);
+    let shank = r1 * ((from - k) * inv_lb);
     let r2 = rotation_arc(shank, (t_new - k_new) * inv_lb);
     let r21 = r2 * r1;
     model.rotations[root] = r1 * model.rotations[root];
@@ -164,10 +339,9 @@ fn turn_leg(
         model.positions[j] = k_new + r21 * (model.positions[j] - k);
         model.rotations[j] = r21 * model.rotations[j];
     }
-    let a_old = model.positions[end];
-    let a_new = k_new + r21 * (a_old - k);
+    let a_new = k_new + r21 * (from - k);
+    let shift = a_new - model.positions[end];
     model.positions[end] = a_new;
-    let shift = a_new - a_old;
     for &j in &chain.below {
         model.positions[j] += shift;
     }
@@ -176,22 +350,33 @@ fn turn_leg(
 /// How far the chain's root can be from its end joint with the middle joint a little short of
 /// straight (0.999 of the two bones' lengths, as they are in `model`).
 pub fn leg_reach(model: &ModelPose, chain: &LegChain) -> f32 {
-    let [root, mid, end] = chain.joints;
-    let (h, k, a) = (
-        model.positions[root],
-        model.positions[mid],
-        model.positions[end],
-    );
-    ((k - h).length() + (a - k).length()) * 0.999
+    leg_reach_from(model, chain, model.positions[chain.joints[2]])
+}
+
+/// [`leg_reach`] of a leg whose end joint was at `from` when the leg last held it (its foot
+/// carried on since by [`carry_end`]).
+pub fn leg_reach_from(model: &ModelPose, chain: &LegChain, from: Vec3) -> f32 {
+    let [root, mid, _] = chain.joints;
+    let (h, k) = (model.positions[root], model.positions[mid]);
+    ((k - h).length() + (from - k).length()) * 0.999
 }
 
 /// The part of `shift` (model space) the chain's end joint can be moved by and still be reached:
 /// `shift` itself when the hip can reach the moved end joint, else the fraction of it that
 /// brings the end joint to the edge of the leg's reach (a little short of straight).
 pub fn reachable_shift(model: &ModelPose, chain: &LegChain, shift: Vec3) -> Vec3 {
+    reachable_shift_within(model, chain, leg_reach(model, chain), shift)
+}
+
+/// [`reachable_shift`] for a leg that reaches `reach` from its root (see [`leg_reach_from`]).
+pub fn reachable_shift_within(
+    model: &ModelPose,
+    chain: &LegChain,
+    reach: f32,
+    shift: Vec3,
+) -> Vec3 {
     let [root, _, end] = chain.joints;
     let (h, a) = (model.positions[root], model.positions[end]);
-    let reach = leg_reach(model, chain);
     let to = a + shift - h;
     if to.length_squared() <= reach * reach || !to.is_finite() {
         return shift;
@@ -320,6 +505,128 @@ mod tests {
         assert!(((m.positions[2] - m.positions[1]).length() - 0.45).abs() < 1e-5);
         assert!(((m.positions[3] - m.positions[2]).length() - 0.45).abs() < 1e-5);
         assert!(m.rotations[3].dot(foot_rot).abs() > 1.0 - 1e-6);
+    }
+
+    #[test]
+    fn feet_carried_then_solved_once_equal_one_solve_to_where_they_ended() {
+        // The lock moves a foot several times a frame (turns about a point, holds, lifts) and
+        // solves the leg once: the joints must be where one solve to the foot's last place puts
+        // them, reachable or not, and the foot's own turns kept.
+        let s = leg();
+        let chain = LegChain::new(&s, [1, 2, 3]);
+        for (bend, moves) in [
+            (
+                0.3,
+                [
+                    Vec3::new(0.01, 0.02, -0.01),
+                    Vec3::new(-0.004, 0.001, 0.003),
+                ],
+            ),
+            (
+                0.05,
+                [Vec3::new(0.0, 1e-5, 1e-5), Vec3::new(2e-6, 0.0, 0.0)],
+            ),
+            // The second move takes the foot out of reach (the leg 0.9 m long).
+            (
+                0.8,
+                [Vec3::new(0.0, -0.02, 0.05), Vec3::new(0.0, -0.3, 0.3)],
+            ),
+        ] {
+            let mut pose = Pose::rest(&s);
+            pose.rotations[1] = Quat::from_rotation_x(0.2 * bend);
+            pose.rotations[2] = Quat::from_rotation_x(-bend);
+            let mut m = ModelPose::default();
+            forward_kinematics(&s, &pose, &mut m);
+            let turn = Quat::from_rotation_x(0.1);
+            let from = m.positions[3];
+            let mut deferred = m.clone();
+            carry_end(&mut deferred, &chain, from + moves[0]);
+            turn_end(&mut deferred, &chain, turn);
+            carry_end(&mut deferred, &chain, from + moves[0] + moves[1]);
+            solve_leg_to_end(&mut deferred, &chain, from, Vec3::X);
+            let mut direct = m.clone();
+            two_bone_ik(&mut direct, &chain, from + moves[0] + moves[1], Vec3::X);
+            turn_end(&mut direct, &chain, turn);
+            for j in 0..s.len() {
+                let miss = (deferred.positions[j] - direct.positions[j]).length();
+                assert!(miss < 1e-6, "bend {bend}, joint {j}: {miss} m apart");
+                let dot = deferred.rotations[j].dot(direct.rotations[j]).abs();
+                assert!(dot > 1.0 - 1e-6, "bend {bend}, joint {j}: rotations {dot}");
+            }
+            // The bones keep their lengths (an unsolved carry would stretch the shank).
+            let shank = (deferred.positions[3] - deferred.positions[2]).length();
+            assert!((shank - 0.45).abs() < 1e-5, "bend {bend}: shank {shank}");
+            let reach = leg_reach_from(&m, &chain, from);
+            assert!((reach - 0.9 * 0.999).abs() < 1e-5, "reach {reach}");
+        }
+    }
+
+    #[test]
+    fn four_legs_in_lanes_equal_the_scalar_solve_and_each_its_own_inputs_alone() {
+        // Legs bent from straight to deep, feet carried from a micrometre to out of reach, a
+        // knee on the hip-target line (the fallback plane) and legs left unsolved, in every
+        // lane: each pose's joints within rounding of the scalar solve, and bit for bit the
+        // same in whichever lane and beside whichever others.
+        let s = leg();
+        let chain = LegChain::new(&s, [1, 2, 3]);
+        let mut seed = 0x9e37_79b9_u32;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            seed as f32 / u32::MAX as f32
+        };
+        let mut cases = Vec::new();
+        for case in 0..64 {
+            let mut pose = Pose::rest(&s);
+            pose.rotations[1] = Quat::from_rotation_x(next() - 0.5);
+            let bend = [0.0, 0.05, 0.5, 1.5][case % 4] * next();
+            pose.rotations[2] = Quat::from_rotation_x(-bend);
+            let mut m = ModelPose::default();
+            forward_kinematics(&s, &pose, &mut m);
+            let from = m.positions[3];
+            let size = [1e-6, 1e-3, 0.05, 0.5][case / 4 % 4];
+            let mut to = from + Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * size;
+            if case % 16 == 0 {
+                // Straight leg pulled along itself: the knee on the line.
+                to = m.positions[1] + (from - m.positions[1]) * 0.99;
+            }
+            carry_end(&mut m, &chain, to);
+            let pending = case % 7 != 3;
+            cases.push((m, pending.then_some(from)));
+        }
+        let lanes = |picks: [usize; LANES]| {
+            let mut models = picks.map(|i| cases[i].0.clone());
+            let from = picks.map(|i| cases[i].1);
+            solve_legs_to_end_x4(&mut models, &chain, from, Vec3::X);
+            models
+        };
+        let mut worst = 0.0f32;
+        for g in 0..cases.len() / LANES {
+            let picks: [usize; LANES] = std::array::from_fn(|l| g * LANES + l);
+            let out = lanes(picks);
+            // The same poses in other lanes, beside others.
+            let shuffled = lanes([picks[2], (picks[0] + 5) % 64, picks[3], picks[1]]);
+            for (l, &i) in picks.iter().enumerate() {
+                let (m, from) = &cases[i];
+                let mut scalar = m.clone();
+                if let Some(from) = *from {
+                    solve_leg_to_end(&mut scalar, &chain, from, Vec3::X);
+                }
+                for j in 0..s.len() {
+                    worst = worst.max((out[l].positions[j] - scalar.positions[j]).length());
+                    let dot = out[l].rotations[j].dot(scalar.rotations[j]).abs();
+                    assert!(dot > 1.0 - 1e-6, "case {i}, joint {j}: {dot}");
+                }
+                if from.is_none() {
+                    assert_eq!(out[l], *m, "case {i}: unsolved leg moved");
+                }
+            }
+            for (l, k) in [(2, 0), (3, 2), (1, 3)] {
+                assert_eq!(out[l], shuffled[k], "case {}: lane changed it", picks[l]);
+            }
+        }
+        assert!(worst < 2e-6, "lanes off the scalar solve by {worst} m");
     }
 
     #[test]

@@ -108,7 +108,8 @@ fn solve_leg(
     let (thigh, shank) = (k - h, from - k);
     let (la, lb) = (thigh.length(), shank.length());
     let to_target = target - h;
-    if la < 1e-6 || lb < 1e-6 || !to_target.is_finite() {
+    // (Bones under 1e-5 m would cross the clamp's bounds below, a panic.)
+    if la < 1e-5 || lb < 1e-5 || !to_target.is_finite() {
         return;
     }
     // Divisions and square roots are the solve's latency: each is taken once, as a reciprocal.
@@ -139,13 +140,13 @@ fn solve_leg(
     turn_leg(model, chain, from, k_new, t_new, [la.recip(), lb.recip()]);
 }
 
-/// [`solve_leg_to_end`] for the same leg (`chain`) of [`LANES`] poses of one skeleton at once,
+/// [`solve_leg_to_end`] for the same leg (`chain`) of `LANES` (4) poses of one skeleton at once,
 /// a pose per SIMD lane: `from[k]` is where pose `k`'s end joint was before its foot was
-/// carried, `None` for a pose whose leg is not to be solved (left as it is). The arithmetic is
-/// [`solve_leg`]'s, lane-wise: where it branches on a lane's value (a target on the hip, a knee
-/// on the hip–target line, a bone turned nearly half round) the lanes compute both ways and
-/// select per lane, so each pose's joints depend on its own inputs alone, bit for bit, whatever
-/// the other lanes hold. They equal the scalar solve's to rounding (the sums in another order).
+/// carried, `None` for a pose whose leg is not to be solved (left as it is). The arithmetic
+/// is [`solve_leg_to_end`]'s, lane-wise: where it branches on a lane's value (a target on the
+/// hip, a knee on the hip–target line, a bone turned nearly half round) the lanes compute both
+/// ways and select per lane, so each pose's joints depend on its own inputs alone, bit for bit,
+/// whatever the other lanes hold. They equal the scalar solve's to rounding (the sums in another order).
 pub fn solve_legs_to_end_x4(
     models: &mut [ModelPose; LANES],
     chain: &LegChain,
@@ -168,7 +169,7 @@ pub fn solve_legs_to_end_x4(
     let finite =
         to_target.x.is_finite_mask() & to_target.y.is_finite_mask() & to_target.z.is_finite_mask();
     let pending = BVec4A::from_array(from.map(|f| f.is_some()));
-    let solve = pending & !la.cmplt(s(1e-6)) & !lb.cmplt(s(1e-6)) & finite;
+    let solve = pending & !la.cmplt(s(1e-5)) & !lb.cmplt(s(1e-5)) & finite;
     let len = to_target.dot(&to_target).sqrt();
     let dir = Vec3X4::select(
         len.cmpgt(s(1e-12)),
@@ -283,7 +284,7 @@ pub fn two_bone_ik_reference(
     );
     let (la, lb) = ((k - h).length(), (a - k).length());
     let to_target = target.as_dvec3() - h;
-    if la < 1e-6 || lb < 1e-6 || !to_target.is_finite() {
+    if la < 1e-5 || lb < 1e-5 || !to_target.is_finite() {
         return;
     }
     let dir = to_target.normalize_or(DVec3::NEG_Y);
@@ -469,6 +470,56 @@ mod tests {
     }
 
     #[test]
+    fn bones_of_a_few_micrometres_are_left_alone_without_a_panic() {
+        // The solve clamps the hip-target distance inside the triangle inequality with a
+        // 1e-5 m margin: for bones shorter than that the bounds cross and `clamp` panics.
+        let j = |name: &str, parent: Option<usize>, offset: Vec3| Joint {
+            name: name.into(),
+            parent,
+            offset,
+            channels: Channels::zyx(),
+            end_site: None,
+        };
+        let s = Skeleton::new(vec![
+            j("hip", None, Vec3::ZERO),
+            j("knee", Some(0), Vec3::new(0.0, -5e-6, 0.0)),
+            j("ankle", Some(1), Vec3::new(0.0, -0.45, 0.0)),
+        ])
+        .unwrap();
+        let chain = LegChain::new(&s, [0, 1, 2]);
+        let mut m = ModelPose::default();
+        forward_kinematics(&s, &Pose::rest(&s), &mut m);
+        let before = m.clone();
+        two_bone_ik(
+            &mut m,
+            &chain,
+            before.positions[2] + Vec3::X * 0.01,
+            Vec3::X,
+        );
+        assert_eq!(m, before);
+        let mut four = [0; LANES].map(|_| before.clone());
+        carry_end(&mut four[1], &chain, before.positions[2] + Vec3::X * 0.01);
+        let carried = four[1].clone();
+        solve_legs_to_end_x4(
+            &mut four,
+            &chain,
+            [None, Some(before.positions[2]), None, None],
+            Vec3::X,
+        );
+        assert_eq!(four[1], carried);
+    }
+
+    /// Numbers in 0..=1 from a xorshift generator seeded with `seed`.
+    fn uniform(mut seed: u32) -> impl FnMut() -> f32 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            seed as f32 / u32::MAX as f32
+        }
+    }
+
+    #[test]
     fn reaches_a_target_keeps_bones_and_foot_rotation() {
         let s = leg();
         let mut pose = Pose::rest(&s);
@@ -569,13 +620,7 @@ mod tests {
         // same in whichever lane and beside whichever others.
         let s = leg();
         let chain = LegChain::new(&s, [1, 2, 3]);
-        let mut seed = 0x9e37_79b9_u32;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 17;
-            seed ^= seed << 5;
-            seed as f32 / u32::MAX as f32
-        };
+        let mut next = uniform(0x9e37_79b9);
         let mut cases = Vec::new();
         for case in 0..64 {
             let mut pose = Pose::rest(&s);
@@ -656,13 +701,7 @@ mod tests {
         // 0.015 mm at the first case).
         let s = leg();
         let chain = LegChain::new(&s, [1, 2, 3]);
-        let mut seed = 0x2545_f491_u32;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 17;
-            seed ^= seed << 5;
-            seed as f32 / u32::MAX as f32
-        };
+        let mut next = uniform(0x2545_f491);
         let (mut worst, mut worst_turn, mut near_straight, mut straight) = (0.0_f32, 0.0_f32, 0, 0);
         for case in 0..4000 {
             let mut pose = Pose::rest(&s);

@@ -179,8 +179,10 @@ fn counterflow_both_groups_get_through_the_corridor_in_lanes() {
 /// 0.8-0.9 persons a second (docs/CROWD.md, open), the last agent typically through at
 /// 53-59 s, and these runs are chaotic (a change of rounding anywhere moves every agent):
 /// 189 of seeds 1-200 held it before the lock's legs were solved once a frame (2026-12-25),
-/// 184 after (29 among the 16 short, 48 of 50 through); each short one had all 50 through in
-/// 75 s.
+/// 184 after (29 among the 16 short, 48 of 50 through; and seed 38 had a body step through the
+/// wall beside the door), 187 since turns on the spot beside a wall are judged the way the walk
+/// keeps (`crowd::wall_turn`; no crossing on any of the 200); each short one had all 50
+/// through in 75 s.
 #[test]
 fn bottleneck_everybody_goes_through_the_door_and_no_body_crosses_a_post() {
     let (out, report) = walk(ScenarioKind::Bottleneck, ScenarioOptions::default(), 0);
@@ -296,7 +298,8 @@ fn a_crowded_plaza_on_the_speed_model_does_not_jam() {
     // 57 held in place for the last 10 s of the first minute (seed 1; the same in a test build,
     // a release build and with 1, 2 or 3 threads; on the 50 m plaza at 1,000 agents, 352
     // standing after 120 s); routing round them, 2 (3 since the lock's legs are solved once a
-    // frame, a change of rounding that moves every agent in these chaotic runs).
+    // frame, a change of rounding that moves every agent in these chaotic runs, and since turns
+    // beside walls are judged the way the walk keeps).
     let options = ScenarioOptions {
         agents: Some(500),
         density: Some(0.4),

@@ -695,6 +695,11 @@ pub fn steer(
                 walker.heading(),
                 heading,
                 pivot,
+                if walker.gait_state() == crate::ecs::GaitState::Turning {
+                    walker.turn_sign
+                } else {
+                    0.0
+                },
             )
         } else {
             heading

@@ -234,7 +234,7 @@ const TURN_RESPONSE_S: f32 = 0.05;
 
 /// A wanted turn larger than this (radians, about 140°) keeps the way the body was turning,
 /// even where the other way is now the shorter (see `Walker::turn_sign`).
-const KEEP_TURNING_ABOVE_RAD: f32 = 2.4;
+pub(crate) const KEEP_TURNING_ABOVE_RAD: f32 = 2.4;
 
 /// The largest angular acceleration of the heading (rad/s²): a 2 rad/s turn reverses over 3
 /// frames at 60 a second. (30 was tried: fewer jolts still, but the bottleneck jammed on 14 of

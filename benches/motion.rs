@@ -13,7 +13,9 @@
 //! - `leg_ik`: the stance lock's two-bone leg IK on 64 deformed poses of the shipped walk, each
 //!   ankle moved by 0.1–20 mm as the lock's holds move it: `f32` (the runtime's solve) against
 //!   `f64_reference` (the law of cosines in `f64`, the solve it replaced), both after
-//!   `copy_only` (restoring the pose, the part of each that is not IK);
+//!   `copy_only` (restoring the pose, the part of each that is not IK); and the lock's way
+//!   since the legs are solved once a frame: the foot carried, then the leg solved, one leg at
+//!   a time (`carried_f32`) or the same leg of four poses in SIMD lanes (`carried_x4`);
 //! - `clip_load`: reading the shipped clip and cutting its base cycle (what a loaded clip needs
 //!   before the first agent walks), and the whole asset with its age-model calibration.
 //!
@@ -32,7 +34,9 @@ use agewalk::age::{
 };
 use agewalk::locomotion::{FootLock, LockInput, WalkGenerator};
 use agewalk::motion::cycle::{CycleParams, GaitCycle};
-use agewalk::motion::ik::{two_bone_ik, two_bone_ik_reference};
+use agewalk::motion::ik::{
+    carry_end, solve_leg_to_end, solve_legs_to_end_x4, two_bone_ik, two_bone_ik_reference,
+};
 use agewalk::motion::{LoadOptions, ModelPose, Pose, Side, bvh, forward_kinematics};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::{Quat, Vec3};
@@ -305,6 +309,40 @@ fn leg_ik(c: &mut Criterion) {
             });
         });
     }
+    // The lock's way since 2026-12-25: the foot carried to its place, the leg solved after,
+    // one leg at a time or the same leg of four poses in SIMD lanes (the same 64 solves).
+    group.bench_function("carried_f32", |b| {
+        b.iter(|| {
+            for (m, side, target) in &cases {
+                restore(&mut work, m);
+                let chain = base.leg_chain(*side);
+                let from = work.positions[chain.joints[2]];
+                carry_end(&mut work, chain, black_box(*target));
+                solve_leg_to_end(&mut work, chain, from, axis);
+                black_box(&work);
+            }
+        });
+    });
+    let mut four: [ModelPose; 4] = std::array::from_fn(|k| cases[k].0.clone());
+    group.bench_function("carried_x4", |b| {
+        b.iter(|| {
+            // Cases alternate sides: eight at a time are four left legs and four right.
+            for eight in cases.chunks(8) {
+                for side in [0, 1] {
+                    let chain = base.leg_chain(eight[side].1);
+                    let from = std::array::from_fn(|k| {
+                        let (m, _, target) = &eight[2 * k + side];
+                        restore(&mut four[k], m);
+                        let from = four[k].positions[chain.joints[2]];
+                        carry_end(&mut four[k], chain, black_box(*target));
+                        Some(from)
+                    });
+                    solve_legs_to_end_x4(&mut four, chain, from, axis);
+                    black_box(&four);
+                }
+            }
+        });
+    });
     group.finish();
 }
 

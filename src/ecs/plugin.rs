@@ -99,9 +99,11 @@ pub struct AgeWalkSettings {
     /// joints take their hand's position and rotation in [`WalkerPose::world`].
     pub fingers: bool,
     /// Deform four agents at once, one per SIMD lane
-    /// ([`crate::age::Deformer::deform_model_lanes`]). On by default; off deforms each agent
-    /// alone ([`crate::age::Deformer::deform_model`]), the scalar path the lanes are tested
-    /// against (the same joints to within a micrometre, not bit for bit).
+    /// ([`crate::age::Deformer::deform_model_lanes`]), and solve their legs four at a time
+    /// ([`crate::locomotion::LegSolves::solve_x4`]). On by default; off deforms and solves
+    /// each agent alone ([`crate::age::Deformer::deform_model`],
+    /// [`crate::locomotion::LegSolves::solve`]), the scalar paths the lanes are tested against
+    /// (the same joints to within a micrometre, not bit for bit).
     pub lanes: bool,
 }
 

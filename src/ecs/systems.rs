@@ -1049,8 +1049,10 @@ fn write_transform(
 /// the body goes where the feet put it. See the [`Transform` contract](super::components).
 ///
 /// The agents of one clip go through the deformation [`LANES`] at a time
-/// ([`crate::age::Deformer::deform_model_lanes`], one agent per SIMD lane); the lock and
-/// everything after it run per agent. A lane's result depends on its agent alone, so how the
+/// ([`crate::age::Deformer::deform_model_lanes`], one agent per SIMD lane), then the lock per
+/// agent ([`FootLock::apply_feet`]: where the feet are held), then the legs' solves of the
+/// group's agents together ([`LegSolves::solve_x4`], the same leg of each agent per lane), then
+/// each agent's output. A lane's result depends on its agent alone, so how the
 /// agents fall into groups and tasks (the crowd's size and order, the number of threads)
 /// changes no bit of any agent's joints.
 pub fn animate(

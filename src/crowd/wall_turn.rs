@@ -48,10 +48,9 @@ const LONG_WAY_STEP_RAD: f32 = PI / 2.0;
 /// `radius`, walking at `speed` (m/s), facing `heading` and wanting to face `desired`. `pivot`
 /// is the ground point of its planted pivot foot when it is stepping on the spot (`None`
 /// walking, standing, or without a planted foot), `turning` the way that turn on the spot goes
-/// (+1, −1; 0 none): the walk keeps it for a wanted heading nearly behind
-/// ([`crate::ecs::systems::KEEP_TURNING_ABOVE_RAD`]), and so do the rules here. Returns
-/// `desired` unless a near wall says otherwise (see the [module](self)): a heading on the long
-/// way round, or `heading` (no turn this frame).
+/// (+1, −1; 0 none): the walk keeps it for a wanted heading nearly behind (over about 140°),
+/// and so do the rules here. Returns `desired` unless a near wall says otherwise (see the
+/// [module](self)): a heading on the long way round, or `heading` (no turn this frame).
 #[allow(clippy::too_many_arguments)]
 pub fn heading_off_walls(
     walls: &Walls,

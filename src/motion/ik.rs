@@ -451,14 +451,18 @@ mod tests {
     use crate::motion::pose::{Pose, forward_kinematics, local_pose_from_model};
     use crate::motion::skeleton::{Channels, Joint};
 
-    fn leg() -> Skeleton {
-        let j = |name: &str, parent: Option<usize>, offset: Vec3| Joint {
+    /// A joint of a hand-made test skeleton.
+    fn j(name: &str, parent: Option<usize>, offset: Vec3) -> Joint {
+        Joint {
             name: name.into(),
             parent,
             offset,
             channels: Channels::zyx(),
             end_site: None,
-        };
+        }
+    }
+
+    fn leg() -> Skeleton {
         Skeleton::new(vec![
             j("pelvis", None, Vec3::new(0.0, 1.0, 0.0)),
             j("hip", Some(0), Vec3::new(0.1, 0.0, 0.0)),
@@ -473,13 +477,6 @@ mod tests {
     fn bones_of_a_few_micrometres_are_left_alone_without_a_panic() {
         // The solve clamps the hip-target distance inside the triangle inequality with a
         // 1e-5 m margin: for bones shorter than that the bounds cross and `clamp` panics.
-        let j = |name: &str, parent: Option<usize>, offset: Vec3| Joint {
-            name: name.into(),
-            parent,
-            offset,
-            channels: Channels::zyx(),
-            end_site: None,
-        };
         let s = Skeleton::new(vec![
             j("hip", None, Vec3::ZERO),
             j("knee", Some(0), Vec3::new(0.0, -5e-6, 0.0)),

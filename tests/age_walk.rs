@@ -699,3 +699,69 @@ fn legs_brought_to_rest_stand_with_their_feet_flat() {
         at_rest_by_age * 1e3
     );
 }
+
+/// The stance lock driven directly (no ECS, whose systems carry frames under 0.5 ms over to
+/// the next) with a step of 4 ns every 37 frames, as a caller's clock or two updates in quick
+/// succession can give: the lock measures the body's and the holds' speeds over a step, and
+/// over 4 ns the rounding of positions read as metres a second, carried on over the next
+/// frames (the pelvis was thrown 280 m). The pelvis must move as in the walk at 60 Hz.
+#[test]
+fn the_lock_takes_steps_of_a_few_nanoseconds_without_a_jump() {
+    use agewalk::age::{JointSet, ModelScratch, PreparedDeform};
+    use agewalk::locomotion::{FootLock, LockInput};
+    let g = generator();
+    let (base, d) = (&g.base, &g.deformer);
+    let mut prepared = PreparedDeform::default();
+    d.prepare(&AgeParams::default(), &mut prepared);
+    let p = *prepared.params();
+    let cycle_time = base.duration() / p.tempo;
+    let pelvis = base.joints().pelvis;
+    let walk = |tiny: f32| {
+        let mut lock = FootLock::new(Vec3::ZERO, Quat::IDENTITY);
+        let mut model = ModelPose::default();
+        let mut scratch = ModelScratch::default();
+        let (mut t, mut track) = (0.0f64, Vec::new());
+        for f in 0..600 {
+            let dt = if f % 37 == 36 { tiny } else { 1.0 / 60.0 };
+            t += f64::from(dt);
+            let phase = d.base_phase(&prepared, (t / f64::from(cycle_time)).fract() as f32);
+            d.deform_model(
+                base,
+                phase,
+                &prepared,
+                JointSet::All,
+                &mut scratch,
+                &mut model,
+            );
+            let input = LockInput::at_phase(
+                base,
+                d.flexion_axis(),
+                phase,
+                dt,
+                base.stride() * (1.0 - p.stride_reduction) / cycle_time,
+                0.0,
+            )
+            .with_clearance(p.foot_clearance);
+            lock.apply(&input, &mut model);
+            track.push(lock.to_world(model.positions[pelvis]));
+        }
+        track
+    };
+    let steady = walk(1.0 / 60.0);
+    let worst = |track: &[Vec3]| {
+        track
+            .windows(2)
+            .map(|w| (w[1] - w[0]).length())
+            .fold(0.0f32, f32::max)
+    };
+    let normal = worst(&steady);
+    for tiny in [4e-9, 1e-6] {
+        let jumpy = worst(&walk(tiny));
+        assert!(
+            jumpy < normal * 1.2 + 2e-3,
+            "steps of {tiny} s: the pelvis moved {:.1} mm in a frame (60 Hz alone: {:.1} mm)",
+            jumpy * 1e3,
+            normal * 1e3
+        );
+    }
+}

@@ -330,6 +330,13 @@ pub struct FootLock {
     fresh: bool,
 }
 
+/// The shortest step (s) the lock measures a speed over (the body's height, a hold's, a foot's
+/// yaw correction): over a shorter one the rounding of positions reads as metres a second
+/// (4 ns steps threw the pelvis 26 mm further in the next frame, 280 m through the ECS before
+/// it carried such frames over). A shorter step keeps the last speed (the height's) or takes
+/// none (a hold's, a yaw's: they fade from rest).
+pub const RATE_MIN_DT_S: f32 = 1e-4;
+
 /// The legs' solves of one lock frame, put off to its end: each hold, turn or lift of a foot
 /// moves the foot's joints at once ([`carry_end`]) and remembers where the ankle was before
 /// the first move, and each leg is solved once, for where its foot ended
@@ -532,7 +539,7 @@ impl FootLock {
                 (Some(_), Some(held)) => {
                     let c = wrap_angle(held - heading - foot_yaw(base, model, side));
                     let last = self.yaw_release[i].start.x;
-                    let rate = if input.dt > 0.0 {
+                    let rate = if input.dt >= RATE_MIN_DT_S {
                         (c - last) / input.dt
                     } else {
                         0.0
@@ -898,7 +905,7 @@ impl FootLock {
                     // heel's did, and continued at the old speed and faded over, the body's
                     // height changed its speed by 3.8 mm a frame in a frame (an age change in
                     // `tests/ecs.rs`); the base cycle's own heel-off comes where they agree.
-                    let v_raw = if input.dt > 0.0 {
+                    let v_raw = if input.dt >= RATE_MIN_DT_S {
                         (raw_y - raw_before) / input.dt
                     } else {
                         0.0
@@ -935,7 +942,7 @@ impl FootLock {
         if self.offset.is_nan() {
             self.offset = Vec3::ZERO;
         }
-        if input.dt > 0.0 {
+        if input.dt >= RATE_MIN_DT_S {
             let vy = self
                 .last_height
                 .map_or(0.0, |(y, _)| (self.offset.y - y) / input.dt);
@@ -954,7 +961,7 @@ impl FootLock {
                     self.held[i] = Some((s, anchor));
                     // The pivot's hold is the handover, as applied above.
                     let d = if is_pivot { pivot_hold } else { anchor - w };
-                    let rate = if was_held && input.dt > 0.0 {
+                    let rate = if was_held && input.dt >= RATE_MIN_DT_S {
                         (d - self.release[i].start) / input.dt
                     } else {
                         Vec3::ZERO

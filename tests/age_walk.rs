@@ -707,43 +707,18 @@ fn legs_brought_to_rest_stand_with_their_feet_flat() {
 /// frames (the pelvis was thrown 280 m). The pelvis must move as in the walk at 60 Hz.
 #[test]
 fn the_lock_takes_steps_of_a_few_nanoseconds_without_a_jump() {
-    use agewalk::age::{JointSet, ModelScratch, PreparedDeform};
-    use agewalk::locomotion::{FootLock, LockInput};
+    use agewalk::locomotion::LockedWalk;
     let g = generator();
-    let (base, d) = (&g.base, &g.deformer);
-    let mut prepared = PreparedDeform::default();
-    d.prepare(&AgeParams::default(), &mut prepared);
-    let p = *prepared.params();
-    let cycle_time = base.duration() / p.tempo;
-    let pelvis = base.joints().pelvis;
+    let pelvis = g.base.joints().pelvis;
     let walk = |tiny: f32| {
-        let mut lock = FootLock::new(Vec3::ZERO, Quat::IDENTITY);
-        let mut model = ModelPose::default();
-        let mut scratch = ModelScratch::default();
+        let mut walk = LockedWalk::new(&g.base, &g.deformer, &AgeParams::default());
+        let cycle_time = f64::from(walk.cycle_time());
         let (mut t, mut track) = (0.0f64, Vec::new());
         for f in 0..600 {
             let dt = if f % 37 == 36 { tiny } else { 1.0 / 60.0 };
             t += f64::from(dt);
-            let phase = d.base_phase(&prepared, (t / f64::from(cycle_time)).fract() as f32);
-            d.deform_model(
-                base,
-                phase,
-                &prepared,
-                JointSet::All,
-                &mut scratch,
-                &mut model,
-            );
-            let input = LockInput::at_phase(
-                base,
-                d.flexion_axis(),
-                phase,
-                dt,
-                base.stride() * (1.0 - p.stride_reduction) / cycle_time,
-                0.0,
-            )
-            .with_clearance(p.foot_clearance);
-            lock.apply(&input, &mut model);
-            track.push(lock.to_world(model.positions[pelvis]));
+            walk.frame((t / cycle_time).fract() as f32, dt);
+            track.push(walk.lock.to_world(walk.model.positions[pelvis]));
         }
         track
     };

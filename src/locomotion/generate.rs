@@ -402,11 +402,6 @@ impl LegSolves {
         }
     }
 
-    /// Whether no foot moved (nothing to solve).
-    pub fn is_empty(&self) -> bool {
-        self.from == [None; 2]
-    }
-
     /// Solves each leg whose foot moved, for where its foot is now (`flexion_axis`: the knee's
     /// bending axis, for a leg straight along its target).
     pub fn solve(self, base: &GaitCycle, model: &mut ModelPose, flexion_axis: Vec3) {
@@ -562,14 +557,7 @@ impl FootLock {
                 continue;
             }
             let centre = base.support_point(model, side, Support::Heel);
-            turn_foot_about(
-                input,
-                model,
-                legs,
-                side,
-                centre,
-                Quat::from_rotation_y(turn),
-            );
+            turn_foot_about(base, model, legs, side, centre, Quat::from_rotation_y(turn));
         }
     }
 
@@ -662,7 +650,7 @@ impl FootLock {
             }
             let centre = input.base.support_point(model, side, Support::Heel);
             turn_foot_about(
-                input,
+                input.base,
                 model,
                 legs,
                 side,
@@ -1152,26 +1140,23 @@ fn pitch_onto_floor(
         return 0.0;
     }
     let r = Quat::from_axis_angle(axis.normalize_or(Vec3::X), theta);
-    let chain = base.leg_chain(side);
-    let ankle = model.positions[chain.joints[2]];
-    legs.move_ankle(base, model, side, centre + r * (ankle - centre));
-    turn_end(model, chain, r);
+    turn_foot_about(base, model, legs, side, centre, r);
     theta
 }
 
 /// Turns `side`'s foot by `r` about the point `centre` (model space): the ankle moves by the
 /// turn, the leg follows (by `legs`' solve), and the foot's end turns with it.
 fn turn_foot_about(
-    input: &LockInput,
+    base: &GaitCycle,
     model: &mut ModelPose,
     legs: &mut LegSolves,
     side: Side,
     centre: Vec3,
     r: Quat,
 ) {
-    let chain = input.base.leg_chain(side);
+    let chain = base.leg_chain(side);
     let ankle = model.positions[chain.joints[2]];
-    legs.move_ankle(input.base, model, side, centre + r * (ankle - centre));
+    legs.move_ankle(base, model, side, centre + r * (ankle - centre));
     turn_end(model, chain, r);
 }
 
@@ -1206,7 +1191,7 @@ fn flatten_planted_feet(input: &LockInput, model: &mut ModelPose, legs: &mut Leg
         }
         let centre = base.support_point(model, side, support);
         turn_foot_about(
-            input,
+            base,
             model,
             legs,
             side,
@@ -1280,6 +1265,73 @@ fn lift_toe_tip(
     }
 }
 
+/// One walk deformed and foot-locked frame by frame, without the ECS: what [`generate_walk`]
+/// records, stepped by a caller's clock (for tests of the lock under odd time steps). Walks
+/// along +Z from the model origin.
+#[derive(Debug)]
+pub struct LockedWalk<'a> {
+    base: &'a GaitCycle,
+    deformer: &'a Deformer,
+    prepared: PreparedDeform,
+    scratch: ModelScratch,
+    /// The frame's joints (model space of the lock; world = [`FootLock::to_world`]).
+    pub model: ModelPose,
+    /// The stance lock.
+    pub lock: FootLock,
+}
+
+impl<'a> LockedWalk<'a> {
+    /// The walk `params` describes, before its first frame.
+    pub fn new(base: &'a GaitCycle, deformer: &'a Deformer, params: &AgeParams) -> LockedWalk<'a> {
+        let mut prepared = PreparedDeform::default();
+        deformer.prepare(params, &mut prepared);
+        LockedWalk {
+            base,
+            deformer,
+            prepared,
+            scratch: ModelScratch::default(),
+            model: ModelPose::for_skeleton(base.skeleton()),
+            lock: FootLock::new(Vec3::ZERO, Quat::IDENTITY),
+        }
+    }
+
+    /// The parameters walked (as prepared: clamped).
+    pub fn params(&self) -> &AgeParams {
+        self.prepared.params()
+    }
+
+    /// How long one gait cycle of this walk takes (s).
+    pub fn cycle_time(&self) -> f32 {
+        self.base.duration() / self.params().tempo
+    }
+
+    /// The frame at clock phase `clock` (0..1 of [`LockedWalk::cycle_time`], re-timed for the
+    /// double support), `dt` after the last: deformed, then locked.
+    pub fn frame(&mut self, clock: f32, dt: f32) {
+        let (base, deformer) = (self.base, self.deformer);
+        let p = *self.prepared.params();
+        let phase = deformer.base_phase(&self.prepared, clock);
+        deformer.deform_model(
+            base,
+            phase,
+            &self.prepared,
+            JointSet::All,
+            &mut self.scratch,
+            &mut self.model,
+        );
+        let input = LockInput::at_phase(
+            base,
+            deformer.flexion_axis(),
+            phase,
+            dt,
+            base.stride() * (1.0 - p.stride_reduction) / self.cycle_time(),
+            0.0,
+        )
+        .with_clearance(p.foot_clearance);
+        self.lock.apply(&input, &mut self.model);
+    }
+}
+
 /// `cycles` gait cycles of the walk `params` describes, at the base clip's frame rate, starting
 /// at the base cycle's left plant, travelling along +Z, with the planted feet locked.
 pub fn generate_walk(
@@ -1288,47 +1340,23 @@ pub fn generate_walk(
     params: &AgeParams,
     cycles: usize,
 ) -> Clip {
-    let mut prepared = PreparedDeform::default();
-    deformer.prepare(params, &mut prepared);
-    let p = *prepared.params();
+    let mut walk = LockedWalk::new(base, deformer, params);
     let skel = base.skeleton();
     let nj = skel.len();
     let dt = base.frame_time();
-    let cycle_time = base.duration() / p.tempo;
+    let cycle_time = walk.cycle_time();
     let frames = (cycles.max(1) as f32 * cycle_time / dt).round() as usize + 1;
 
     let mut pose = Pose::rest(skel);
-    let mut scratch = ModelScratch::default();
-    let mut model = ModelPose::for_skeleton(skel);
-    let mut lock = FootLock::new(Vec3::ZERO, Quat::IDENTITY);
     // The travel goes into the joint that carried it in the source (one with position channels),
     // so the walk keeps the input's channel layout.
     let carrier = travel_carrier(skel, base.joints().pelvis);
     let mut rotations = Vec::with_capacity(frames * nj);
     let mut translations = Vec::with_capacity(frames * nj);
     for f in 0..frames {
-        // The clock phase, re-timed for the double support.
-        let phase = deformer.base_phase(&prepared, (f as f32 * dt / cycle_time).fract());
-        deformer.deform_model(
-            base,
-            phase,
-            &prepared,
-            JointSet::All,
-            &mut scratch,
-            &mut model,
-        );
-        let input = LockInput::at_phase(
-            base,
-            deformer.flexion_axis(),
-            phase,
-            dt,
-            base.stride() * (1.0 - p.stride_reduction) / cycle_time,
-            0.0,
-        )
-        .with_clearance(p.foot_clearance);
-        lock.apply(&input, &mut model);
-        local_pose_from_model(skel, &model, &mut pose);
-        add_travel(skel, &mut pose, carrier, lock.offset());
+        walk.frame((f as f32 * dt / cycle_time).fract(), dt);
+        local_pose_from_model(skel, &walk.model, &mut pose);
+        add_travel(skel, &mut pose, carrier, walk.lock.offset());
         rotations.extend_from_slice(&pose.rotations);
         translations.extend_from_slice(&pose.translations);
     }

@@ -15,7 +15,7 @@
 
 pub mod generate;
 
-pub use generate::{FootLock, LegSolves, LockInput, WalkGenerator, generate_walk};
+pub use generate::{FootLock, LegSolves, LockInput, LockedWalk, WalkGenerator, generate_walk};
 
 use crate::motion::contact::Support;
 use crate::motion::roles::Side;

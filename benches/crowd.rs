@@ -58,6 +58,7 @@ fn agents(n: usize, density: f32, seed: u64) -> (Vec<Pedestrian>, Vec<Vec2>) {
             desired: (g - p).normalize_or(Vec2::X),
             velocity: (g - p).normalize_or(Vec2::X) * 1.2,
             facing: (g - p).normalize_or(Vec2::X),
+            stop_at: None,
         });
         goals.push(g);
     }

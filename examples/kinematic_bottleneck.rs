@@ -131,6 +131,7 @@ fn run(o: &Options, seed: u64) -> Result<(Vec<f32>, usize), String> {
             desired: Vec2::ZERO,
             velocity: Vec2::ZERO,
             facing: Vec2::ZERO,
+            stop_at: None,
         })
         .collect();
     let n = agents.len();
@@ -147,6 +148,7 @@ fn run(o: &Options, seed: u64) -> Result<(Vec<f32>, usize), String> {
     for step in 0..(SECONDS / DT_S) as usize {
         for (a, d) in agents.iter_mut().zip(destinations.iter_mut()) {
             a.desired = d.direction(a.position);
+            a.stop_at = d.stop_distance(a.position);
         }
         avoidance.wishes(&model, &agents, &walls, &mut wishes);
         for (i, (a, w)) in agents.iter_mut().zip(&wishes).enumerate() {

@@ -116,6 +116,18 @@ fn rimea6_nobody_crosses_a_wall_round_the_corner() {
     // agent-frames at seed 1 (8.8 % when all 20 had one goal point and stood pressed round it).
     let overlap = run::overlaps(&out).share;
     assert!(overlap < 0.05, "{:.2} % overlapping", overlap * 100.0);
+    // Each stands where it was going (measured from its last tracked point): 0.05 m from its
+    // goal at the median at seed 1 since the model slows a walker to a stop at the end of
+    // its route and counts it there within 0.2 m (2026-12-25; before, it counted as there
+    // within 0.8 m and stopped at full speed, coasting on, and those arriving later stood
+    // jammed behind others standing at the nearer goals).
+    let ends = run::goal_ends(
+        &scenario::build(ScenarioKind::Rimea6, &ScenarioOptions::default()).unwrap(),
+        &out,
+    )
+    .unwrap();
+    assert_eq!(ends.agents, 20);
+    assert!(ends.median_m < 0.15 && ends.over_half_m == 0, "{ends:?}");
 }
 
 /// Two groups of 20 through a 2 m corridor from opposite ends: everybody through, nobody
@@ -156,6 +168,15 @@ fn counterflow_both_groups_get_through_the_corridor_in_lanes() {
     // where most of the overlapping agent-frames stood pressed round them.
     let overlap = run::overlaps(&out).share;
     assert!(overlap < 0.07, "{:.2} % overlapping", overlap * 100.0);
+    // Each stands at its goal in the far room, not past it against the room's wall: from the
+    // tracks, 0.08 m from it at the median at seed 1 (0.42 m over seeds 1-40 when a walker
+    // stopped only once there, at full speed, and coasted on; some circled their goal for
+    // good, unable to turn tightly enough at speed).
+    let scene = scenario::build(ScenarioKind::Counterflow, &ScenarioOptions::default()).unwrap();
+    let ends = run::goal_ends(&scene, &out).unwrap();
+    assert_eq!(ends.agents, 40);
+    assert!(ends.median_m < 0.15 && ends.over_half_m == 0, "{ends:?}");
+    assert_eq!(run::wall_contacts(&out).into_wall_share, 0.0);
     // No ground point pops (second difference of a track over three frames, from the tracks):
     // 9.9 mm at seed 1 since a stop turning into a turn on the spot late in a swing shrinks the
     // landing step no faster than the swing lands it and a stop's steps never lengthen; 17.7

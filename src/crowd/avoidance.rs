@@ -15,8 +15,8 @@
 //! One addition of ours, because here the velocity is a wish the walk meets with a lag (a turn
 //! takes a step, a change of speed [`crate::ecs::components::SPEED_RESPONSE_S`]): walls ahead count in the
 //! spacing (how far the body's disc walks along the line before it touches the wall), so an
-//! agent heading into a wall slows before it touches it rather than after. The others are
-//! listed at [`SpeedModel`]'s fields and [`Avoidance::wish`].
+//! agent heading into a wall slows before it touches it rather than after; so does the end of
+//! an agent's route, where it will stand ([`Pedestrian::stop_at`]). The others are listed at [`SpeedModel`]'s fields and [`Avoidance::wish`].
 //!
 //! The neighbours' repulsion is the collision-free speed model's or the anticipation velocity
 //! model's ([`Repulsion`]).
@@ -243,6 +243,12 @@ pub struct Pedestrian {
     /// The unit direction it faces now (its walk turns towards the wish at a limited rate);
     /// zero if unknown (then it counts as facing the wish).
     pub facing: Vec2,
+    /// How far ahead (m) it means to stop and stand: the distance to the end of its route
+    /// ([`super::route::Route::stop_distance`]); `None` when it has further to go. The end
+    /// counts in its spacing as a wall across its way would, so the model slows it in time
+    /// to stand there instead of walking through it at full speed: the walk needs about
+    /// [`crate::ecs::components::SPEED_RESPONSE_S`] times its speed and a step to stop.
+    pub stop_at: Option<f32>,
 }
 
 /// The model's answer for one agent.
@@ -490,9 +496,16 @@ impl Avoidance {
             Some(near) => Avoidance::spacing_among(model, &me, near, d, margin),
             None => self.neighbour_spacing(model, agents, i, d, margin),
         };
+        // The way left to where it will stand, along a direction (none along a way from it).
+        let stop_spacing = |d: Vec2| {
+            me.stop_at.map_or(f32::INFINITY, |at| {
+                at.max(0.0) * d.dot(me.desired.normalize_or_zero()).max(0.0)
+            })
+        };
         let speed_along = |d: Vec2, margin: f32| {
             let people = people_along(d, margin);
             let spacing = people.min(Avoidance::wall_spacing(model, &me, walls, d));
+            let spacing = spacing.min(stop_spacing(d));
             let mut v = (spacing / model.time_gap).min(v0);
             let turn = facing.dot(d);
             if turn < 0.999 {
@@ -796,7 +809,8 @@ impl Avoidance {
             let anticipated = if closing >= 0.0 {
                 closing * model.anticipation_s
             } else {
-                closing * model.opening_anticipation_s
+                // (One about to stand opens the gap no further than to where it stands.)
+                (closing * model.opening_anticipation_s).max(-o.stop_at.unwrap_or(f32::INFINITY))
             };
             let ahead = d.length() - l - anticipated;
             Some(crossing.map_or(ahead, |c| c.min(ahead)))
@@ -941,7 +955,65 @@ mod tests {
             desired: dir,
             velocity: Vec2::ZERO,
             facing: Vec2::ZERO,
+            stop_at: None,
         }
+    }
+
+    #[test]
+    fn the_end_of_the_way_counts_as_a_gap_it_stops_in() {
+        // Alone, facing its way: its free speed with nowhere to stop; with the end 0.6 m
+        // ahead, the speed that closes the gap in the time gap, as a wall there would; at the
+        // end, none.
+        let model = SpeedModel::default();
+        let wish = |stop_at: Option<f32>| {
+            let agents = [Pedestrian {
+                facing: Vec2::X,
+                stop_at,
+                ..ped(0.0, 0.0, Vec2::X)
+            }];
+            let mut out = Vec::new();
+            Avoidance::default().wishes(&model, &agents, &Walls::default(), &mut out);
+            out[0]
+        };
+        assert!((wish(None).speed - 1.3).abs() < 1e-6, "{:?}", wish(None));
+        let w = wish(Some(0.6));
+        assert!((w.speed - 0.6 / model.time_gap).abs() < 1e-5, "{w:?}");
+        assert!((w.direction - Vec2::X).length() < 1e-5, "{w:?}");
+        assert_eq!(wish(Some(0.0)).speed, 0.0);
+        // Beyond the free speed's gap it walks on at its free speed.
+        assert!((wish(Some(5.0)).speed - 1.3).abs() < 1e-6);
+    }
+
+    #[test]
+    fn one_about_to_stand_opens_the_gap_no_further_than_to_where_it_stands() {
+        // Walking behind one walking away at 1.2 m/s: the gap as it will be in the opening's
+        // anticipation time, unless the one ahead stands within less than that.
+        let model = SpeedModel::default();
+        let wish = |stop_at: Option<f32>| {
+            let me = Pedestrian {
+                velocity: Vec2::X * 0.6,
+                facing: Vec2::X,
+                ..ped(0.0, 0.0, Vec2::X)
+            };
+            let ahead = Pedestrian {
+                velocity: Vec2::X * 1.2,
+                facing: Vec2::X,
+                stop_at,
+                ..ped(0.8, 0.0, Vec2::X)
+            };
+            let mut out = Vec::new();
+            Avoidance::default().wishes(&model, &[me, ahead], &Walls::default(), &mut out);
+            out[0].speed
+        };
+        let gap = 0.8 - 2.0 * BODY_RADIUS_M;
+        let open = (gap + 0.6 * model.opening_anticipation_s) / model.time_gap;
+        assert!((wish(None) - open).abs() < 1e-5, "{} vs {open}", wish(None));
+        let near = (gap + 0.1) / model.time_gap;
+        assert!(
+            (wish(Some(0.1)) - near).abs() < 1e-5,
+            "{} vs {near}",
+            wish(Some(0.1))
+        );
     }
 
     #[test]

@@ -492,12 +492,12 @@ type SteeredAgent<'a> = (
 /// to look again, and the `budget` of looks left this frame is counted down.
 fn wanted_direction(
     p: Vec2,
-    goal: Option<Mut<Goal>>,
+    goal: Option<&mut Goal>,
     crowd: Option<Mut<CrowdAgent>>,
     config: &CrowdConfig,
     jam: Option<(&mut detour::JamMap, bool, &mut usize)>,
 ) -> Vec2 {
-    if let Some(mut goal) = goal {
+    if let Some(goal) = goal {
         goal.0.direction(p)
     } else if let Some(mut agent) = crowd {
         let mut replan = false;
@@ -590,9 +590,9 @@ pub fn steer(
         positions.clear();
         facings.clear();
         goals.clear();
-        for (walker, _, transform, crowd, goal, _) in &mut agents {
+        for (walker, _, transform, crowd, mut goal, _) in &mut agents {
             let p = Vec2::new(transform.translation.x, transform.translation.z);
-            let target = p + wanted_direction(p, goal, crowd, &config, None);
+            let target = p + wanted_direction(p, goal.as_deref_mut(), crowd, &config, None);
             positions.push(p);
             facings.push(Vec2::new(walker.heading().sin(), walker.heading().cos()));
             goals.push(target);
@@ -628,13 +628,14 @@ pub fn steer(
         }
     }
     let mut budget = REPLANS_PER_FRAME;
-    for (walker, _, transform, crowd, goal, _) in &mut agents {
+    for (walker, _, transform, crowd, mut goal, _) in &mut agents {
         let p = Vec2::new(transform.translation.x, transform.translation.z);
         let due = crowd
             .as_ref()
             .is_some_and(|a| (*frame + a.index as u64).is_multiple_of(REPLAN_FRAMES));
         let plan = detour.then_some((&mut *jam, due, &mut budget));
-        let desired = wanted_direction(p, goal, crowd, &config, plan);
+        let desired = wanted_direction(p, goal.as_deref_mut(), crowd, &config, plan);
+        let stop_at = goal.and_then(|g| g.0.stop_distance(p));
         // Before its first frame an agent's free speed is unknown: a typical one stands in.
         let free = walker.free_speed();
         let facing = if walker.is_started() {
@@ -657,6 +658,7 @@ pub fn steer(
                 facing * walker.speed_factor() * free.max(0.0)
             },
             facing,
+            stop_at,
         });
     }
     avoidance.index(peds, dynamics.model.cutoff);

@@ -36,6 +36,16 @@ impl Destination {
         }
     }
 
+    /// How far from `p` the agent means to stand (m): the distance to its route's final
+    /// waypoint once that is the next and a point; `None` while it has further to go (or
+    /// walks round a circuit, or stands already). See [`Route::stop_distance`].
+    pub fn stop_distance(&self, p: Vec2) -> Option<f32> {
+        match self {
+            Destination::Route(r) => r.stop_distance(p),
+            Destination::Around { .. } | Destination::Stand => None,
+        }
+    }
+
     /// Whether the agent has arrived (a finished route, or standing by wish).
     pub fn is_done(&self) -> bool {
         match self {
@@ -64,8 +74,11 @@ pub struct Route {
     /// A point counts as reached within this distance (m) of it or once the agent has passed
     /// the line through it across the leg that arrives at it; a gate once the agent has crossed
     /// its line within this distance of its span (the last waypoint, gate or point, within
-    /// this distance of it).
+    /// this distance of it, unless [`Route::arrive_within`] says otherwise).
     pub reach: f32,
+    /// The last waypoint counts as reached within this distance (m) of it: by default
+    /// `reach`; see [`Route::arriving_within`].
+    pub arrive_within: f32,
 }
 
 impl Route {
@@ -84,7 +97,18 @@ impl Route {
                 .collect(),
             next: 0,
             reach: reach.max(0.1),
+            arrive_within: reach.max(0.1),
         }
+    }
+
+    /// The route with its last waypoint reached within `within` metres (at least 0.05) instead
+    /// of `reach`: a wide reach eases the way through gates and round corners, but where the
+    /// goals of a crowd stand closer than twice it, two agents can both count as arrived at
+    /// one place between their goals and stand pressed into each other there (the speed model
+    /// walks an agent to the end of its route and stops it there, [`Route::stop_distance`]).
+    pub fn arriving_within(mut self, within: f32) -> Route {
+        self.arrive_within = within.max(0.05);
+        self
     }
 
     /// The waypoints (a point is a segment of length zero).
@@ -100,6 +124,15 @@ impl Route {
     /// Whether every waypoint has been reached.
     pub fn is_done(&self) -> bool {
         self.next >= self.waypoints.len()
+    }
+
+    /// The distance from `p` to where the route ends (m), once its final waypoint is the next
+    /// and a point: the agent will stand there, so the speed model slows it to a stop at it
+    /// ([`super::Pedestrian::stop_at`]). `None` before that, once done, and for a final gate
+    /// (walked through, as a corridor's end, at full speed).
+    pub fn stop_distance(&self, p: Vec2) -> Option<f32> {
+        let w = *self.waypoints.get(self.next)?;
+        (self.next + 1 == self.waypoints.len() && w.a == w.b).then(|| p.distance(w.a))
     }
 
     /// The unit direction to the nearest point of the next waypoint from `p`, after advancing
@@ -128,7 +161,8 @@ impl Route {
             // A point within reach; a gate on the way only by crossing it (turning for the
             // next waypoint short of a door's line would cut into the wall beside it).
             let gate = w.a != w.b;
-            let reached = (!gate || last) && p.distance(target) <= self.reach;
+            let within = if last { self.arrive_within } else { self.reach };
+            let reached = (!gate || last) && p.distance(target) <= within;
             // Passed (an intermediate waypoint only; the last must be reached): beyond the
             // gate's line, or beyond the line through a point across the leg arriving at it.
             let passed = !last
@@ -183,6 +217,51 @@ mod tests {
         r.direction(Vec2::new(5.0, 4.8));
         assert!(r.is_done());
         assert_eq!(r.direction(Vec2::new(5.0, 4.8)), Vec2::ZERO);
+    }
+
+    #[test]
+    fn the_distance_to_stand_is_known_on_the_last_leg_to_a_point_only() {
+        let door = Segment::new(Vec2::new(5.0, -1.0), Vec2::new(5.0, 1.0));
+        let goal = Segment::point(Vec2::new(10.0, 0.0));
+        let mut r = Route::through(vec![Segment::point(Vec2::ZERO), door, goal], 0.5);
+        assert_eq!(
+            r.stop_distance(Vec2::ZERO),
+            None,
+            "the first waypoint is next"
+        );
+        r.direction(Vec2::new(0.1, 0.0));
+        assert_eq!(
+            r.stop_distance(Vec2::new(3.0, 0.0)),
+            None,
+            "the door is next"
+        );
+        r.direction(Vec2::new(5.1, 0.0));
+        assert_eq!(r.stop_distance(Vec2::new(7.0, 0.0)), Some(3.0));
+        let d = Destination::Route(r.clone());
+        assert_eq!(d.stop_distance(Vec2::new(10.0, 4.0)), Some(4.0));
+        r.direction(Vec2::new(9.8, 0.0));
+        assert!(r.is_done());
+        assert_eq!(r.stop_distance(Vec2::new(9.8, 0.0)), None, "arrived");
+        // A route ending in a gate is walked through, not stopped at.
+        let mut through = Route::through(vec![Segment::point(Vec2::ZERO), door], 0.5);
+        through.direction(Vec2::new(0.1, 0.0));
+        assert_eq!(through.stop_distance(Vec2::new(3.0, 0.0)), None);
+        assert_eq!(
+            Destination::Around { centre: Vec2::ZERO }.stop_distance(Vec2::X),
+            None
+        );
+    }
+
+    #[test]
+    fn the_last_waypoint_may_be_reached_closer_than_the_rest() {
+        let mut r =
+            Route::new(vec![Vec2::new(5.0, 0.0), Vec2::new(10.0, 0.0)], 0.8).arriving_within(0.2);
+        r.direction(Vec2::new(4.3, 0.0));
+        assert_eq!(r.next_index(), 1, "the first within its reach of 0.8 m");
+        r.direction(Vec2::new(9.5, 0.0));
+        assert!(!r.is_done(), "0.5 m from the last is not there");
+        r.direction(Vec2::new(9.85, 0.0));
+        assert!(r.is_done());
     }
 
     #[test]

@@ -8,6 +8,7 @@ use glam::Vec2;
 
 use super::avoidance::{Avoidance, Pedestrian, SpeedModel};
 use super::geometry::Walls;
+use super::route::Destination;
 use super::scenario::{RING_RADII_M, ScenarioKind, Scene};
 use super::{CrowdAgent, CrowdConfig, CrowdDynamics, CrowdPlugin, Goal};
 use crate::age::model::norm_speed;
@@ -292,6 +293,7 @@ pub fn overlaps(out: &Outcome) -> Overlaps {
             desired: Vec2::ZERO,
             velocity: Vec2::ZERO,
             facing: Vec2::ZERO,
+            stop_at: None,
         }));
         index.index(&peds, 1.0);
         for i in 0..peds.len() {
@@ -403,6 +405,50 @@ pub fn wall_contacts(out: &Outcome) -> WallContacts {
     }
     c.into_wall_share = into as f32 / total.max(1) as f32;
     c
+}
+
+/// Where the agents end against where they were going: each agent's last tracked ground point
+/// against the end of its route, for the agents whose route ends at a point (where they mean to
+/// stand), from the tracks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GoalEnds {
+    /// How many agents end at a goal point.
+    pub agents: usize,
+    /// The median distance (m) from its goal at the end.
+    pub median_m: f32,
+    /// Nine in ten end within this (m).
+    pub p90_m: f32,
+    /// How many end more than 0.5 m from it (short, past or stuck on the way).
+    pub over_half_m: usize,
+}
+
+/// The [`GoalEnds`] of a run, or `None` where no agent's route ends at a point.
+pub fn goal_ends(scene: &Scene, out: &Outcome) -> Option<GoalEnds> {
+    let mut misses: Vec<f32> = out
+        .ids
+        .iter()
+        .zip(&out.tracks)
+        .filter_map(|(&id, track)| {
+            let spawn = scene.spawns.get(id as usize)?;
+            let Destination::Route(route) = &spawn.destination else {
+                return None;
+            };
+            let end = route.waypoints().last().filter(|w| w.a == w.b)?;
+            let last = track.last()?.truncate();
+            last.is_finite().then(|| last.distance(end.a))
+        })
+        .collect();
+    if misses.is_empty() {
+        return None;
+    }
+    misses.sort_by(f32::total_cmp);
+    let at = |q: f32| misses[((misses.len() - 1) as f32 * q).round() as usize];
+    Some(GoalEnds {
+        agents: misses.len(),
+        median_m: at(0.5),
+        p90_m: at(0.9),
+        over_half_m: misses.iter().filter(|&&m| m > 0.5).count(),
+    })
 }
 
 /// When a track first crosses `x = at` going the way of `sign` (seconds, interpolated).
@@ -634,6 +680,16 @@ pub fn evaluate(scene: &Scene, out: &Outcome) -> Report {
         "standing at the end (under 0.1 m in the last second)",
         standing_at_end(out, 0.1),
     );
+    if let Some(ends) = goal_ends(scene, out) {
+        r.figure(
+            "distance from the goal at the end",
+            format!(
+                "{:.2} m (median; 90 % within {:.2} m)",
+                ends.median_m, ends.p90_m
+            ),
+        );
+        r.figure("ending over 0.5 m from their goal", ends.over_half_m);
+    }
     let smooth = jolts(out);
     r.figure(
         "ground-point jolts over 5 mm",

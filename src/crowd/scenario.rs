@@ -310,6 +310,11 @@ const START_GAP_M: f32 = 0.40;
 /// goals on a 5 m line made most of its overlapping agent-frames).
 const GOAL_GAP_M: f32 = 0.8;
 
+/// Within this distance (m) of its final goal an agent of a scenario whose route reaches wide
+/// (for its gates and corners) counts as arrived: a fifth of [`GOAL_GAP_M`]'s spacing of the
+/// goals each side, so no two agents count as arrived at one place.
+const ARRIVE_WITHIN_M: f32 = 0.2;
+
 /// `n` final goals in the box `lo`–`hi`, at least [`GOAL_GAP_M`] apart (or as far apart as
 /// they fit), in random order, from their own random stream (so the agents' starts are the
 /// same whatever the goals).
@@ -325,6 +330,27 @@ fn goals_in(lo: Vec2, hi: Vec2, n: usize, seed: u64) -> Vec<Vec2> {
             return vec![(lo + hi) * 0.5; n];
         }
     }
+}
+
+/// `goals` handed to the agents starting at `starts` so that the ones ahead (the largest
+/// `ahead(start)`, first to arrive) get the farthest goals (the largest `depth(goal)`): people
+/// walking out into a room go on into it to make room for those behind them, rather than
+/// stopping at its entrance in their way. (Goals at random, those arriving later had to pass
+/// people standing at theirs: agents stood jammed behind them, pressed into each other.)
+fn far_goals_first(
+    starts: &[Vec2],
+    mut goals: Vec<Vec2>,
+    ahead: impl Fn(Vec2) -> f32,
+    depth: impl Fn(Vec2) -> f32,
+) -> Vec<Vec2> {
+    let mut order: Vec<usize> = (0..starts.len().min(goals.len())).collect();
+    order.sort_by(|&a, &b| ahead(starts[b]).total_cmp(&ahead(starts[a])));
+    goals.sort_by(|a, b| depth(*b).total_cmp(&depth(*a)));
+    let mut out = goals.clone();
+    for (k, &i) in order.iter().enumerate() {
+        out[i] = goals[k];
+    }
+    out
 }
 
 fn check(
@@ -495,11 +521,16 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
             // Beyond the leg's open end (y 12), each agent walks on to a goal of its own,
             // spread over 2.8 × 5.5 m in line with the leg (one point for all kept the arrived
             // agents pressed round it: 6.6 of seed 1's 8.8 % overlapping agent-frames).
-            let goals = goals_in(
-                Vec2::new(9.6, 13.5),
-                Vec2::new(12.4, 19.0),
-                pts.len(),
-                options.seed,
+            let goals = far_goals_first(
+                &pts,
+                goals_in(
+                    Vec2::new(9.6, 13.5),
+                    Vec2::new(12.4, 19.0),
+                    pts.len(),
+                    options.seed,
+                ),
+                |p| p.x,
+                |g| g.y,
             );
             for (p, goal) in pts.into_iter().zip(goals) {
                 scene.spawns.push(Spawn {
@@ -509,21 +540,24 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                     sex: None,
                     // Gates: the corner's diagonal and the far end's width, each short of
                     // the walls by a body and a margin; then a point beyond.
-                    destination: Destination::Route(Route::through(
-                        vec![
-                            Segment::point(p),
-                            Segment::new(
-                                Vec2::new(10.0 + GATE_INSET_M, 2.0 - GATE_INSET_M),
-                                Vec2::new(12.0 - GATE_INSET_M, GATE_INSET_M),
-                            ),
-                            Segment::new(
-                                Vec2::new(10.0 + GATE_INSET_M, 11.0),
-                                Vec2::new(12.0 - GATE_INSET_M, 11.0),
-                            ),
-                            Segment::point(goal),
-                        ],
-                        0.8,
-                    )),
+                    destination: Destination::Route(
+                        Route::through(
+                            vec![
+                                Segment::point(p),
+                                Segment::new(
+                                    Vec2::new(10.0 + GATE_INSET_M, 2.0 - GATE_INSET_M),
+                                    Vec2::new(12.0 - GATE_INSET_M, GATE_INSET_M),
+                                ),
+                                Segment::new(
+                                    Vec2::new(10.0 + GATE_INSET_M, 11.0),
+                                    Vec2::new(12.0 - GATE_INSET_M, 11.0),
+                                ),
+                                Segment::point(goal),
+                            ],
+                            0.8,
+                        )
+                        .arriving_within(ARRIVE_WITHIN_M),
+                    ),
                     phase: rng.next(),
                     group: 0,
                 });
@@ -597,11 +631,16 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
                     .ok_or_else(|| too_many(per * 2, 200))?;
                 // Spread over the far room (x 11.5–15.5 or −5.5 to −1.5, |y| < 3.5).
                 let far = if group == 0 { 13.5 } else { -3.5 };
-                let goals = goals_in(
-                    Vec2::new(far - 2.0, -3.5),
-                    Vec2::new(far + 2.0, 3.5),
-                    pts.len(),
-                    options.seed.wrapping_add(u64::from(group)),
+                let goals = far_goals_first(
+                    &pts,
+                    goals_in(
+                        Vec2::new(far - 2.0, -3.5),
+                        Vec2::new(far + 2.0, 3.5),
+                        pts.len(),
+                        options.seed.wrapping_add(u64::from(group)),
+                    ),
+                    |p| p.x * dir,
+                    |g| g.x * dir,
                 );
                 for (p, goal) in pts.into_iter().zip(goals) {
                     let (entry, exit) = if group == 0 { (0.0, 10.0) } else { (10.0, 0.0) };
@@ -702,6 +741,61 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_agents_ahead_get_the_farthest_goals() {
+        let starts = [
+            Vec2::new(1.0, 0.0),
+            Vec2::new(3.0, 0.0),
+            Vec2::new(2.0, 0.0),
+        ];
+        let goals = vec![
+            Vec2::new(0.0, 12.0),
+            Vec2::new(0.0, 18.0),
+            Vec2::new(0.0, 15.0),
+        ];
+        let out = far_goals_first(&starts, goals.clone(), |p| p.x, |g| g.y);
+        assert_eq!(
+            out,
+            vec![
+                Vec2::new(0.0, 12.0),
+                Vec2::new(0.0, 18.0),
+                Vec2::new(0.0, 15.0)
+            ]
+        );
+        // The same goals, only handed out differently.
+        let out = far_goals_first(&starts, goals, |p| -p.x, |g| g.y);
+        assert_eq!(out[0].y, 18.0);
+        assert_eq!(out[1].y, 12.0);
+        // The counterflow's and rimea6's scenes hand theirs out so.
+        for kind in [ScenarioKind::Rimea6, ScenarioKind::Counterflow] {
+            let scene = build(kind, &ScenarioOptions::default()).unwrap();
+            let ends: Vec<(u8, f32, Vec2)> = scene
+                .spawns
+                .iter()
+                .map(|s| match &s.destination {
+                    Destination::Route(r) => {
+                        (s.group, s.position.x, r.waypoints().last().unwrap().a)
+                    }
+                    _ => panic!("{kind}: not a route"),
+                })
+                .collect();
+            for a in &ends {
+                for b in &ends {
+                    if a.0 != b.0 || a.1 <= b.1 {
+                        continue;
+                    }
+                    // a starts further along +x than b.
+                    let (depth_a, depth_b) = match (kind, a.0) {
+                        (ScenarioKind::Rimea6, _) => (a.2.y, b.2.y),
+                        (_, 0) => (a.2.x, b.2.x),
+                        _ => (-b.2.x, -a.2.x),
+                    };
+                    assert!(depth_a >= depth_b, "{kind}: {a:?} ahead of {b:?}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn every_scene_builds_apart_and_clear_of_walls() {

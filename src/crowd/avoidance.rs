@@ -120,7 +120,10 @@ pub struct SpeedModel {
     /// overlapping pair-frames were of walkers within 30° of one way). Off in the standard
     /// scenarios: at the bottleneck's door it held back those pressing in from the side
     /// (78 -> 73 of seeds 1-80 through in time, even with it only where few stood near and no
-    /// wall was close).
+    /// wall was close). One it is pressed into (over [`PRESSED_M`] deep) counts whatever this
+    /// is (2026-12-25, seventh session): a body pressed into another takes no way of more
+    /// progress that presses on into it, so the repulsion's way out stands (docs/CROWD.md,
+    /// "Overlaps").
     pub keep_clear_gap: f32,
     /// Ours: along the directions tried besides the model's (see [`Avoidance::wish`]: the
     /// goal's, the facing one, a step's turn either side of it) and along the way the agent
@@ -221,6 +224,13 @@ impl Repulsion {
 /// Body radius of an agent (m): half the shoulder-width disc the model keeps apart. Calibrated
 /// against Weidmann's fundamental diagram (`docs/CROWD.md`); JuPedSim's default is 0.2.
 pub const BODY_RADIUS_M: f32 = 0.17;
+
+/// A body this far (m) into another's counts as pressed into it: a way of more progress that
+/// closes on it is not taken ([`SpeedModel::keep_clear_gap`]). Deeper than the pelvis's sway
+/// of 2-3 cm a step, which brings bodies walking close into shallow touches that come and go
+/// (counting every overlap, the bottleneck's flow fell 1.17 -> 1.11 /s over seeds 1-80 and the
+/// deep overlaps stayed; 0.05 m left more deep ones: docs/CROWD.md, "Overlaps").
+const PRESSED_M: f32 = 0.03;
 
 /// Below this speed (m/s) an agent is slow enough (or standing) to turn away from a neighbour
 /// on its line without keeping the gap to it (it still keeps the gap to a wall).
@@ -393,8 +403,8 @@ impl Avoidance {
         let wanted = direction;
         let facing_now = me.facing.normalize_or(wanted);
         let mut push = Vec2::ZERO;
-        // The neighbours within `keep_clear_gap` of touching (unit directions to them; the
-        // first four found).
+        // The neighbours it is pressed into or within `keep_clear_gap` of touching (unit
+        // directions to them; the first four found).
         let mut touching = [Vec2::ZERO; 4];
         let mut touches = 0;
         // The neighbours within the cutoff, in the index's order, for the gap searches below
@@ -416,8 +426,8 @@ impl Avoidance {
             let dist = dist2.sqrt();
             let l = me.radius + other.radius;
             let e = d / dist;
-            if model.keep_clear_gap > 0.0
-                && dist < l + model.keep_clear_gap
+            if (dist < l - PRESSED_M
+                || model.keep_clear_gap > 0.0 && dist < l + model.keep_clear_gap)
                 && touches < touching.len()
             {
                 touching[touches] = e;
@@ -556,8 +566,8 @@ impl Avoidance {
             if d.dot(direction) > 0.999 {
                 continue;
             }
-            // Not a way that closes on a neighbour within `keep_clear_gap` faster than the
-            // model's direction does: the repulsion turns the agent from them, and a way of
+            // Not a way that closes on a neighbour pressed into or within `keep_clear_gap`
+            // faster than the model's direction does: the repulsion turns the agent from them, and a way of
             // more progress must not undo that.
             if touching[..touches]
                 .iter()
@@ -936,6 +946,7 @@ pub fn weidmann_ratio(rho: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::crowd::geometry::{Segment, Walls};
+    use crate::ecs::START_SPEED_MPS;
 
     /// Deterministic pseudo-random numbers in [0, 1) from `seed`.
     fn lcg(mut rng: u64) -> impl FnMut() -> f32 {
@@ -1079,6 +1090,35 @@ mod tests {
         let ahead = [ped(0.0, 0.0, Vec2::X), ped(0.26, 0.15, Vec2::X)];
         a.wishes(&model, &ahead, &Walls::default(), &mut out);
         assert_eq!(out[0].speed, 0.0, "{:?}", out[0]);
+    }
+
+    #[test]
+    fn a_body_pressed_into_another_takes_no_way_that_presses_on_into_it() {
+        // Standing, facing 60° left of +x, its goal 16° left of +x; the other 0.19 m away to
+        // its right front, its body 0.15 m into this one's (rimea6 seed 33, where such a pair
+        // stood pressed together for 25 s). Straight on as it faces the other is barely ahead
+        // and does not block, and that way makes the most progress; but it closes on the one
+        // it is pressed into (before 2026-12-25 it was taken: 0.09 of its speed into the other).
+        // The repulsion's way out, or a way aside that does not close on it, is taken instead.
+        let me = Pedestrian {
+            facing: Vec2::new(0.5, 0.866).normalize(),
+            ..ped(0.0, 0.0, Vec2::new(0.96, 0.28).normalize())
+        };
+        let other = ped(0.17, -0.08, Vec2::ZERO);
+        let e = other.position.normalize();
+        let mut out = Vec::new();
+        Avoidance::default().wishes(
+            &SpeedModel::default(),
+            &[me, other],
+            &Walls::default(),
+            &mut out,
+        );
+        assert!(
+            out[0].direction.dot(e) <= 0.0,
+            "{:?} closes on the other",
+            out[0]
+        );
+        assert!(out[0].speed > START_SPEED_MPS, "{:?} stays", out[0]);
     }
 
     #[test]

@@ -127,8 +127,8 @@ fn rimea6_nobody_crosses_a_wall_round_the_corner() {
     )
     .unwrap();
     // A few stand stuck on the way behind others standing at theirs (the model has no way
-    // round people standing in the way; seeds 1-40: 23 of 800 agents more than 0.5 m from
-    // their goal at the end, on 15 seeds; 1 at seed 1).
+    // round people standing in the way; seeds 1-40: 8 of 800 agents more than 0.5 m from
+    // their goal at the end, on 7 seeds; none at seed 1).
     assert_eq!(ends.agents, 20);
     assert!(ends.median_m < 0.15 && ends.over_half_m <= 2, "{ends:?}");
 }

@@ -519,13 +519,16 @@ pub fn build(kind: ScenarioKind, options: &ScenarioOptions) -> Result<Scene, Sce
             )
             .ok_or_else(|| too_many(n, 40))?;
             // Beyond the leg's open end (y 12), each agent walks on to a goal of its own,
-            // spread over 2.8 × 5.5 m in line with the leg (one point for all kept the arrived
-            // agents pressed round it: 6.6 of seed 1's 8.8 % overlapping agent-frames).
+            // spread over 6 × 5.5 m of the open ground there (one point for all kept the
+            // arrived agents pressed round it: 6.6 of seed 1's 8.8 % overlapping agent-frames;
+            // 2.8 m wide, in line with the leg, until 2026-12-25, those arriving later stood
+            // stuck behind those standing at theirs: 23 of 800 agents over seeds 1-40 more
+            // than 0.5 m from their goals at the end, 8 now; docs/CROWD.md, "Arriving").
             let goals = far_goals_first(
                 &pts,
                 goals_in(
-                    Vec2::new(9.6, 13.5),
-                    Vec2::new(12.4, 19.0),
+                    Vec2::new(8.0, 13.5),
+                    Vec2::new(14.0, 19.0),
                     pts.len(),
                     options.seed,
                 ),

@@ -230,7 +230,7 @@ pub const BODY_RADIUS_M: f32 = 0.17;
 /// of 2-3 cm a step, which brings bodies walking close into shallow touches that come and go
 /// (counting every overlap, the bottleneck's flow fell 1.17 -> 1.11 /s over seeds 1-80 and the
 /// deep overlaps stayed; 0.05 m left more deep ones: docs/CROWD.md, "Overlaps").
-const PRESSED_M: f32 = 0.03;
+pub const PRESSED_M: f32 = 0.03;
 
 /// Below this speed (m/s) an agent is slow enough (or standing) to turn away from a neighbour
 /// on its line without keeping the gap to it (it still keeps the gap to a wall).

@@ -16,7 +16,8 @@
 //! takes a step, a change of speed [`crate::ecs::components::SPEED_RESPONSE_S`]): walls ahead count in the
 //! spacing (how far the body's disc walks along the line before it touches the wall), so an
 //! agent heading into a wall slows before it touches it rather than after; so does the end of
-//! an agent's route, where it will stand ([`Pedestrian::stop_at`]). The others are listed at [`SpeedModel`]'s fields and [`Avoidance::wish`].
+//! an agent's route, where it will stand ([`Pedestrian::stop_at`]). The others are listed at
+//! [`SpeedModel`]'s fields and [`Avoidance::wish`].
 //!
 //! The neighbours' repulsion is the collision-free speed model's or the anticipation velocity
 //! model's ([`Repulsion`]).
@@ -507,11 +508,11 @@ impl Avoidance {
             None => self.neighbour_spacing(model, agents, i, d, margin),
         };
         // The way left to where it will stand, along a direction (none along a way from it).
-        let stop_spacing = |d: Vec2| {
-            me.stop_at.map_or(f32::INFINITY, |at| {
-                at.max(0.0) * d.dot(me.desired.normalize_or_zero()).max(0.0)
-            })
-        };
+        let to_stop = me
+            .stop_at
+            .map(|at| (at.max(0.0), me.desired.normalize_or_zero()));
+        let stop_spacing =
+            |d: Vec2| to_stop.map_or(f32::INFINITY, |(at, towards)| at * d.dot(towards).max(0.0));
         let speed_along = |d: Vec2, margin: f32| {
             let people = people_along(d, margin);
             let spacing = people.min(Avoidance::wall_spacing(model, &me, walls, d));
@@ -567,8 +568,8 @@ impl Avoidance {
                 continue;
             }
             // Not a way that closes on a neighbour pressed into or within `keep_clear_gap`
-            // faster than the model's direction does: the repulsion turns the agent from them, and a way of
-            // more progress must not undo that.
+            // faster than the model's direction does: the repulsion turns the agent from them,
+            // and a way of more progress must not undo that.
             if touching[..touches]
                 .iter()
                 .any(|&e| d.dot(e) > direction.dot(e).max(0.0))

@@ -131,8 +131,16 @@ impl Route {
     /// ([`super::Pedestrian::stop_at`]). `None` before that, once done, and for a final gate
     /// (walked through, as a corridor's end, at full speed).
     pub fn stop_distance(&self, p: Vec2) -> Option<f32> {
-        let w = *self.waypoints.get(self.next)?;
-        (self.next + 1 == self.waypoints.len() && w.a == w.b).then(|| p.distance(w.a))
+        (self.next + 1 == self.waypoints.len())
+            .then(|| self.end_point())
+            .flatten()
+            .map(|end| p.distance(end))
+    }
+
+    /// Where the route ends, if its last waypoint is a point (where the agent will stand);
+    /// `None` for a route ending in a gate (or with no waypoints).
+    pub fn end_point(&self) -> Option<Vec2> {
+        self.waypoints.last().filter(|w| w.a == w.b).map(|w| w.a)
     }
 
     /// The unit direction to the nearest point of the next waypoint from `p`, after advancing

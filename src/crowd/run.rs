@@ -433,9 +433,9 @@ pub fn goal_ends(scene: &Scene, out: &Outcome) -> Option<GoalEnds> {
             let Destination::Route(route) = &spawn.destination else {
                 return None;
             };
-            let end = route.waypoints().last().filter(|w| w.a == w.b)?;
+            let end = route.end_point()?;
             let last = track.last()?.truncate();
-            last.is_finite().then(|| last.distance(end.a))
+            last.is_finite().then(|| last.distance(end))
         })
         .collect();
     if misses.is_empty() {

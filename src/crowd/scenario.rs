@@ -311,8 +311,8 @@ const START_GAP_M: f32 = 0.40;
 const GOAL_GAP_M: f32 = 0.8;
 
 /// Within this distance (m) of its final goal an agent of a scenario whose route reaches wide
-/// (for its gates and corners) counts as arrived: a fifth of [`GOAL_GAP_M`]'s spacing of the
-/// goals each side, so no two agents count as arrived at one place.
+/// (for its gates and corners) counts as arrived: a quarter of [`GOAL_GAP_M`], the goals'
+/// spacing, so no two agents count as arrived at one place.
 const ARRIVE_WITHIN_M: f32 = 0.2;
 
 /// `n` final goals in the box `lo`–`hi`, at least [`GOAL_GAP_M`] apart (or as far apart as
